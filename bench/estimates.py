@@ -8,9 +8,9 @@ In one run:
      request; median, p95 and the ratio 10 y / 1 y (goal: 10 y within 1.2× of 1 y, and < 200 ms),
      with the query count and an in-process split (service vs response serialisation);
   3. forecast latency: ``GET .../forecast`` on many axes of the 10-year fleet, and the pure
-     ``shimcast.estimation.forecast`` on the same stored states;
+     ``shimcast.core.estimation.forecast`` on the same stored states;
   4. update cost: ``POST .../backlash`` of one reading to 10-year axes (one filter step, summary,
-     commit), the pure ``shimcast.estimation.update``, and for information a back-dated reading
+     commit), the pure ``shimcast.core.estimation.update``, and for information a back-dated reading
      (which re-runs the axis's whole history).
 
     .venv/bin/python bench/estimates.py [--quick] [--heads N] [--requests N] [--no-sqlite]
@@ -119,7 +119,7 @@ def stored_states(url: str, n_axes: int):
     """(serial, axis, limit, state, last_measured_at) of axes whose forecast runs the MC."""
     from sqlalchemy import select
 
-    from shimcast import estimation
+    from shimcast.core import estimation
     from shimcast.database import make_engine, make_sessionmaker
     from shimcast.estimates.models import AxisEstimate
     from shimcast.fleet.models import Axis, Head
@@ -156,7 +156,7 @@ def stored_states(url: str, n_axes: int):
 
 
 def bench_forecasts(base_url: str, picked, params) -> dict:
-    from shimcast import estimation
+    from shimcast.core import estimation
 
     with httpx.Client(base_url=base_url, timeout=60.0) as client:
         timed_get(client, f"/api/v1/heads/{picked[0][0]}/axes/{picked[0][1]}/forecast")
@@ -175,7 +175,7 @@ def bench_forecasts(base_url: str, picked, params) -> dict:
 
 def bench_updates(base_url: str, key: str, picked, params, n_posts: int, n_backdated: int):
     """Seconds per POST of one reading (newer than the state), pure update, back-dated POST."""
-    from shimcast import estimation
+    from shimcast.core import estimation
 
     headers = {"Authorization": f"Bearer {key}"}
     post_s, backdated_s = [], []
@@ -245,7 +245,7 @@ def main() -> None:
     started = time.perf_counter()
     print(f"estimates bench {date.today()}: {n_heads} heads × A, C; weekly history 1 y and 10 y")
 
-    from shimcast.estimation import DEFAULT_PARAMS
+    from shimcast.core.estimation import DEFAULT_PARAMS
 
     with ExitStack() as stack:
         urls, generation = {}, {}

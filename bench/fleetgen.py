@@ -35,15 +35,15 @@ from datetime import UTC, datetime
 import numpy as np
 from sqlalchemy import insert, select
 
+from shimcast.core.estimation import DEFAULT_METHOD_SIGMA_DEG
+from shimcast.core.mechanics import WormDrive, shim_delta_mm
 from shimcast.database import make_engine, make_sessionmaker
 from shimcast.estimates import service as estimates
 from shimcast.estimates.models import AxisEstimate
-from shimcast.estimation import DEFAULT_METHOD_SIGMA_DEG
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.measurements.models import ShimAdjustment
 from shimcast.measurements.service import add_current
-from shimcast.mechanics import WormDrive, shim_delta_mm
 from shimcast.migrate import upgrade
 
 SECONDS_PER_DAY = 86_400.0

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import t as student_t
 
-from shimcast.estimation import (
+from shimcast.core.estimation import (
     DEFAULT_PARAMS,
     FilterParams,
     Reading,

@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from shimcast.reversals import detect_reversals, readings_from_reversals
-from shimcast.reversals_sim import simulate_drive
+from shimcast.core.reversals import detect_reversals, readings_from_reversals
+from shimcast.sim.encoders import simulate_drive
 
 RATIO = 60.0
 STIFFNESS = 2.0e5

@@ -1,4 +1,4 @@
-"""Load the simulated demo fleet (``shimcast.simulation``) into an empty database."""
+"""Load the simulated demo fleet (``shimcast.sim.wear``) into an empty database."""
 
 from datetime import datetime
 
@@ -13,7 +13,7 @@ from shimcast.fleet.service import create_head
 from shimcast.measurements.bulk import CurrentBatch, write_current_batch
 from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
 from shimcast.measurements.service import _fold_current_days
-from shimcast.simulation import simulate_fleet
+from shimcast.sim.wear import simulate_fleet
 
 
 def is_empty(session: Session) -> bool:

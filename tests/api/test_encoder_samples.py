@@ -5,7 +5,7 @@ import time
 import numpy as np
 import pytest
 
-from shimcast.reversals_sim import simulate_drive
+from shimcast.sim.encoders import simulate_drive
 
 BASE = "/api/v1/heads/DSH-0001/axes/A"
 

@@ -7,6 +7,8 @@ out of the result, so its open alert, if any, stays as it is.
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta
 
+from shimcast.core.units import SECONDS_PER_DAY
+
 RULE_SEVERITY = {
     "limit_exceeded": "critical",
     "adjustment_due": "major",
@@ -16,7 +18,6 @@ RULE_SEVERITY = {
     "stale_data": "warning",
 }
 RULES = tuple(RULE_SEVERITY)
-SECONDS_PER_DAY = 86_400.0
 
 
 @dataclass(frozen=True)

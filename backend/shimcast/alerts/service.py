@@ -30,6 +30,7 @@ from shimcast.alerts.models import (
 )
 from shimcast.alerts.schemas import AlertOut
 from shimcast.config import Settings, get_settings
+from shimcast.core.units import SECONDS_PER_DAY
 from shimcast.database import utcnow
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.models import Axis, Head
@@ -175,14 +176,13 @@ def median_interval_days(session: Session, axis_id: int) -> float | None:
     if len(times) < 3:
         return None
     gaps = [
-        (a - b).total_seconds() / rules.SECONDS_PER_DAY
-        for a, b in zip(times, times[1:], strict=False)
+        (a - b).total_seconds() / SECONDS_PER_DAY for a, b in zip(times, times[1:], strict=False)
     ]
     return statistics.median(gaps)
 
 
 def _friction_facts(session: Session, axis: Axis, adjusted_at: datetime | None, window_days):
-    from shimcast import estimation
+    from shimcast.core import estimation
     from shimcast.estimates.service import friction_track, to_day
 
     if adjusted_at is None:
@@ -243,7 +243,7 @@ def evaluate_axis(
             session, axis, facts.last_adjustment_at, settings.alerts_friction_window_days
         )
     if facts.last_measured_at is not None:
-        age_days = (now - facts.last_measured_at).total_seconds() / rules.SECONDS_PER_DAY
+        age_days = (now - facts.last_measured_at).total_seconds() / SECONDS_PER_DAY
         if age_days > settings.alerts_stale_min_days:
             facts.median_interval_days = median_interval_days(session, axis.id)
             facts.cadence_known = True

@@ -5,9 +5,9 @@ from typing import Annotated
 from fastapi import APIRouter, HTTPException
 from pydantic import Field
 
+from shimcast.core.mechanics import WormCalculation, WormDrive, evaluate_worm
 from shimcast.fleet.schemas import DriveIn
 from shimcast.fleet.service import geometry_problems
-from shimcast.mechanics import WormCalculation, WormDrive, evaluate_worm
 from shimcast.schemas import FiniteFloat
 
 router = APIRouter(prefix="/api/v1/calc", tags=["calc"])

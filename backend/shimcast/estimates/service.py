@@ -1,6 +1,6 @@
 """Estimate use cases: keep each axis's filter state current, and answer forecasts and shims.
 
-The filter itself is the pure ``shimcast.estimation``; this module moves rows in and out of it.
+The filter itself is the pure ``shimcast.core.estimation``; this module moves rows in and out of it.
 A reading newer than the stored state costs one filter step. A reading older than the state, a
 back-dated adjustment or a drive change re-runs the axis from its first reading.
 """
@@ -13,15 +13,14 @@ from datetime import UTC, datetime
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from shimcast import estimation
 from shimcast.alerts.service import on_estimate_changed
+from shimcast.core import estimation
+from shimcast.core.mechanics import backlash_removed_deg
+from shimcast.core.units import SECONDS_PER_DAY
 from shimcast.database import utcnow
 from shimcast.estimates.models import AxisEstimate, FilterTuning
 from shimcast.fleet.models import Axis
 from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
-from shimcast.mechanics import backlash_removed_deg
-
-SECONDS_PER_DAY = 86_400.0
 
 
 def to_day(moment: datetime) -> float:
@@ -428,8 +427,7 @@ def learned_sensitivity(session: Session, axis: Axis):
 
 
 def shim_view(session: Session, axis: Axis) -> dict:
-    from shimcast.fleet.service import drive_of
-    from shimcast.mechanics import (
+    from shimcast.core.mechanics import (
         axial_force_n,
         backlash_linear_mm,
         clamping_force_required_n,
@@ -438,6 +436,7 @@ def shim_view(session: Session, axis: Axis) -> dict:
         tangential_force_n,
         thermal_expansion_mm,
     )
+    from shimcast.fleet.service import drive_of
 
     drive = drive_of(axis)
     forecast = forecast_view(session, axis)

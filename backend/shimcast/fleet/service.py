@@ -8,10 +8,10 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
 
 from shimcast.alerts.models import OPEN_STATUSES, Alert
+from shimcast.core.mechanics import WormDrive, geometry_errors
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
-from shimcast.mechanics import WormDrive, geometry_errors
 
 # Worst first; a head's status is its worst axis's. An axis nobody has measured yet is less
 # urgent than one planned for adjustment, but more than one known to be fine.

@@ -112,7 +112,7 @@ def get_current_series(
 
 @router.post("/positioning", status_code=201, dependencies=ingest)
 def post_positioning(axis: AxisDep, body: PositioningIn, session: SessionDep) -> PositioningOut:
-    from shimcast.iso230 import PositioningInputError
+    from shimcast.core.iso230 import PositioningInputError
 
     try:
         return service.add_positioning(session, axis, body)
@@ -146,7 +146,7 @@ async def post_positioning_csv(
     temperature_c: Annotated[float | None, Query(ge=-40, le=150, allow_inf_nan=False)] = None,
 ) -> PositioningOut:
     """The same evaluation from the CSV export of calibrator software."""
-    from shimcast.iso230 import PositioningInputError, parse_positioning_csv
+    from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
 
     raw = await request.body()
     if len(raw) > MAX_CSV_BYTES:

@@ -5,7 +5,7 @@ from typing import Annotated, Literal
 
 from pydantic import AfterValidator, Field, StringConstraints
 
-from shimcast.estimation import METHODS
+from shimcast.core.estimation import METHODS
 from shimcast.schemas import FiniteFloat, OutModel, PastTime, StrictModel
 
 Method = Literal[METHODS]  # the filter's list: every accepted method has a noise level

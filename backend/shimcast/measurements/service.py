@@ -114,7 +114,7 @@ def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
 
 
 def _fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None:
-    from shimcast.estimation import daily_friction_features
+    from shimcast.core.estimation import daily_friction_features
 
     features = daily_friction_features(
         batch.t_s, batch.current_a, batch.velocity_deg_s, batch.position_deg
@@ -244,7 +244,7 @@ def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdju
 
 def add_positioning(session: Session, axis: Axis, body) -> PositioningRun:
     """Evaluate a run per ISO 230-2, store it, and add its mean reversal value B̄ as a reading."""
-    from shimcast.iso230 import evaluate
+    from shimcast.core.iso230 import evaluate
 
     evaluation = evaluate(body.targets_deg, body.forward, body.backward)
     run = PositioningRun(
@@ -285,8 +285,8 @@ def add_reversal_readings(
     Each reading's idempotency key is its window's time, so re-posting the same samples
     stores nothing twice.
     """
+    from shimcast.core.reversals import detect_reversals, readings_from_reversals
     from shimcast.fleet.service import drive_of
-    from shimcast.reversals import detect_reversals, readings_from_reversals
 
     reversals = detect_reversals(
         columns["t"],

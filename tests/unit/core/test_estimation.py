@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from shimcast.estimation import (
+from shimcast.core.estimation import (
     DEFAULT_PARAMS,
     Adjustment,
     AxisFilterState,
@@ -29,7 +29,7 @@ from shimcast.estimation import (
     track_friction,
     update,
 )
-from shimcast.estimation.forecast import Forecast
+from shimcast.core.estimation.forecast import Forecast
 
 LASER = "laser_interferometer"
 
@@ -479,8 +479,8 @@ def test_demo_crash_step_confirmed_through_an_in_gate_loose_reading():
     probe inside its wide gate, a ballbar and a dial indicator (both out of gate)."""
     from datetime import UTC, datetime
 
-    from shimcast.mechanics import WormDrive, backlash_removed_deg
-    from shimcast.simulation import simulate_fleet
+    from shimcast.core.mechanics import WormDrive, backlash_removed_deg
+    from shimcast.sim.wear import simulate_fleet
 
     fleet = simulate_fleet(seed=7, as_of=datetime(2026, 12, 13, 12, 0, tzinfo=UTC), n_heads=5)
     axis = fleet[4].axes["C"]

@@ -8,7 +8,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from shimcast.estimation import (
+from shimcast.core.estimation import (
     DEFAULT_PARAMS,
     METHODS,
     Adjustment,
@@ -21,7 +21,7 @@ from shimcast.estimation import (
     replay_with_likelihood,
     update,
 )
-from shimcast.estimation.likelihood import compile_histories, compiled_log_likelihood
+from shimcast.core.estimation.likelihood import compile_histories, compiled_log_likelihood
 
 LASER = "laser_interferometer"
 

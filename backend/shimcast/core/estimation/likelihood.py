@@ -16,7 +16,7 @@ symmetric covariance held as its six entries:
 Gating, the likelihood-ratio step detector (a candidate filter opened at an outlier, its
 log-likelihood ratio against the no-step filter, confirmation, drop and re-opening) and
 adjustment resets follow :func:`.kalman.update` and :func:`.kalman.apply_adjustment` line by
-line; ``tests/unit/test_estimation_likelihood.py`` checks the total against
+line; ``tests/unit/core/test_estimation_likelihood.py`` checks the total against
 ``replay_with_likelihood`` on a varied simulated fleet.  ``update``/``replay``/``history`` keep
 using filterpy.
 """

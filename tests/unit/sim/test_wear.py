@@ -7,8 +7,8 @@ from datetime import UTC, datetime, timedelta, timezone
 import numpy as np
 import pytest
 
-from shimcast import simulation as sim
-from shimcast.mechanics import WormDrive
+from shimcast.core.mechanics import WormDrive
+from shimcast.sim import wear as sim
 
 AS_OF = datetime(2026, 3, 1, 8, 0, tzinfo=UTC)
 

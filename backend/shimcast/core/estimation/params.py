@@ -1,8 +1,8 @@
 """Filter parameters: process noise, measurement noise per method, priors and gates.
 
 All angles are degrees of wheel rotation, time is days.  The defaults are a documented starting
-point for a young fleet; :func:`shimcast.estimation.tuning.fit_params` replaces the noise levels
-by maximum-likelihood values once the fleet has enough readings.
+point for a young fleet; :func:`shimcast.core.estimation.tuning.fit_params` replaces the noise
+levels by maximum-likelihood values once the fleet has enough readings.
 """
 
 from __future__ import annotations

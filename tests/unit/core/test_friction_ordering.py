@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from shimcast.estimation import daily_friction_features
+from shimcast.core.estimation import daily_friction_features
 
 
 def test_shuffled_and_ordered_samples_give_the_same_days():

@@ -12,8 +12,8 @@ u = 0.001°. Three values {a − δ, a, a + δ} have mean a and s = sqrt((δ² +
 import numpy as np
 import pytest
 
-from shimcast import iso230
-from shimcast.iso230 import PositioningInputError
+from shimcast.core import iso230
+from shimcast.core.iso230 import PositioningInputError
 
 U = 0.001  # degrees per unit of the hand example
 TARGETS = np.array([0.0, 10.0, 20.0])

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from shimcast import reversals as rv
-from shimcast.reversals_sim import drive_response, simulate_drive
+from shimcast.core import reversals as rv
+from shimcast.sim.encoders import drive_response, simulate_drive
 
 RATIO = 60.0
 STIFFNESS = 2.0e5  # N·m/deg, the simulator's default

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SECONDS_PER_DAY = 86400.0
+from shimcast.core.units import SECONDS_PER_DAY
+
 MIN_STEADY_SAMPLES = 5
 
 

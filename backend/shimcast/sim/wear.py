@@ -43,7 +43,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from shimcast.mechanics import WormDrive, round_to_step_mm, shim_delta_axial_pitch_mm
+from shimcast.core.mechanics import WormDrive, round_to_step_mm, shim_delta_axial_pitch_mm
+from shimcast.core.units import SECONDS_PER_DAY
 
 METHOD_NOISE_DEG: dict[str, float] = {
     "laser_interferometer": 1.0e-4,
@@ -268,7 +269,7 @@ def _simulate_axis(
 
     rate_multiplier = _ou_log_multiplier(rng, n_days)
     day_offsets = np.arange(n_days + 1, dtype=float)
-    epoch_day0 = start_midnight.timestamp() / 86400.0
+    epoch_day0 = start_midnight.timestamp() / SECONDS_PER_DAY
     seasonal_c = _ambient_temperature_c(epoch_day0 + day_offsets, SITE_TEMPERATURE_OFFSET_K[site])
     temperature_c = np.clip(seasonal_c + rng.normal(0.0, 0.8, n_days + 1), 17.0, 31.0)
 
@@ -282,12 +283,14 @@ def _simulate_axis(
     runin_tau = float(rng.uniform(12.0, 40.0))
     rebed_start_day, rebed_amp, rebed_tau = 0.0, 0.0, 10.0
 
-    as_of_day = (as_of - start_midnight).total_seconds() / 86400.0
+    as_of_day = (as_of - start_midnight).total_seconds() / SECONDS_PER_DAY
     last_day_fraction = as_of_day - (n_days - 1)
     window_start_day = as_of_day - UNATTENDED_WINDOW_DAYS
     over_preload_day = as_of_day - OVER_PRELOAD_DAYS_BEFORE
     crash_day = as_of_day - CRASH_DAYS_BEFORE
-    stale_day = (stale_from - start_midnight).total_seconds() / 86400.0 if stale_from else math.inf
+    stale_day = (
+        (stale_from - start_midnight).total_seconds() / SECONDS_PER_DAY if stale_from else math.inf
+    )
     forced_day = None
     if scenario in SCENARIO_TARGET_FRACTION:
         forced_day = math.floor(window_start_day)
@@ -369,11 +372,11 @@ def _simulate_axis(
         day_events.sort(key=lambda event: event[0])
 
         for second, kind, payload in day_events:
-            if second / 86400.0 > day_end_fraction:
+            if second / SECONDS_PER_DAY > day_end_fraction:
                 continue
-            now_clearance = clearance + growth_per_day * second / 86400.0 + steps_deg
+            now_clearance = clearance + growth_per_day * second / SECONDS_PER_DAY + steps_deg
             at = day_time(day, second)
-            observed = day + second / 86400.0 < stale_day
+            observed = day + second / SECONDS_PER_DAY < stale_day
             if kind == "crash":
                 steps_deg += CRASH_STEP_DEG
                 crash_bump_a = 0.12
@@ -436,7 +439,7 @@ def _simulate_axis(
                 )
                 shim_mm = round(shim_mm + shim_change_mm, 6)
                 last_adjust_day = day
-                rebed_start_day = day + second / 86400.0
+                rebed_start_day = day + second / SECONDS_PER_DAY
                 rebed_amp = float(rng.uniform(0.0001, 0.0003))
             if forced and scenario == "over_preload":
                 events.append(
@@ -446,18 +449,20 @@ def _simulate_axis(
                 rebed_left_deg = 0.0
                 if rebed_amp:
                     rebed_left_deg = rebed_amp * math.exp(
-                        -(day + second / 86400.0 - rebed_start_day) / rebed_tau
+                        -(day + second / SECONDS_PER_DAY - rebed_start_day) / rebed_tau
                     )
                 window_rate = _window_wear_rate(
                     target_deg=SCENARIO_TARGET_FRACTION[scenario] * limit_deg,
                     clearance_after_deg=now_clearance,
                     rebed_deg=rebed_left_deg,
                     rate_multiplier=rate_multiplier[day:],
-                    first_day_fraction=1.0 - second / 86400.0,
+                    first_day_fraction=1.0 - second / SECONDS_PER_DAY,
                     last_day_fraction=last_day_fraction,
                 )
 
-        burst_preload = max(0.0, -(clearance + growth_per_day * burst_second[day] / 86400.0))
+        burst_preload = max(
+            0.0, -(clearance + growth_per_day * burst_second[day] / SECONDS_PER_DAY)
+        )
         burst_friction_a[day] = (
             friction_base_a * (1.0 - 0.012 * (temperature_c[day] - 20.0))
             + PRELOAD_FRICTION_A_PER_DEG * burst_preload
@@ -472,7 +477,7 @@ def _simulate_axis(
         events.append(SimulatedEvent(stale_from, "stale_from", 0.0, "Gateway offline"))
     drive_overrides["shim_thickness_mm"] = shim_start_mm
 
-    truth_t_s = start_midnight.timestamp() + day_offsets * 86400.0
+    truth_t_s = start_midnight.timestamp() + day_offsets * SECONDS_PER_DAY
     truth_t_s[n_days] = as_of.timestamp()
     truth_temperature = temperature_c.copy()
     truth_backlash = np.maximum(0.0, truth_clearance + thermal_deg_per_k * (truth_temperature - 20))
@@ -557,7 +562,7 @@ def _current_bursts(
     """A daily burst: n/2 samples at +v, then a reversal and n/2 samples at -v."""
     n_days = len(burst_second)
     n_forward = (samples_per_day + 1) // 2
-    burst_start_s = start_s + np.arange(n_days) * 86400.0 + burst_second
+    burst_start_s = start_s + np.arange(n_days) * SECONDS_PER_DAY + burst_second
     keep = (burst_start_s + samples_per_day * BURST_SAMPLE_INTERVAL_S <= as_of_s) & (
         burst_start_s < stale_s
     )
@@ -636,9 +641,9 @@ def simulate_fleet(
         start_midnight = (
             _midnight(as_of - timedelta(days=days_before)) if commissioned_new else window_start
         )
-        as_of_day = (as_of - start_midnight).total_seconds() / 86400.0
+        as_of_day = (as_of - start_midnight).total_seconds() / SECONDS_PER_DAY
         n_days = max(1, math.ceil(as_of_day))
-        last_second = (as_of_day - (n_days - 1)) * 86400.0
+        last_second = (as_of_day - (n_days - 1)) * SECONDS_PER_DAY
         sessions = _measuring_sessions(rng, n_days, last_second)
         head_scenario = _HEAD_SCENARIOS.get(head_index)
         stale_from = as_of - timedelta(days=STALE_DAYS) if head_scenario == "stale" else None

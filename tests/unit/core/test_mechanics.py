@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from shimcast import mechanics as m
+from shimcast.core import mechanics as m
 
 # The article's detailed example: L = 12 mm, d = 60 mm, r_p = 150 mm, α = 20°, β = 0.01°, T = 5000.
 ARTICLE_DRIVE = m.WormDrive(

@@ -22,6 +22,20 @@ class Settings(BaseSettings):
         description="Refit the filter's noise levels to the fleet's history this often (0: never).",
     )
 
+    stale_after_days: float = Field(
+        default=30.0,
+        gt=0,
+        description="An axis whose last reading is older than this is shown as stale.",
+    )
+    stale_after_days_by_site: dict[str, float] = Field(
+        default_factory=dict,
+        description='Per-site reading intervals overriding stale_after_days, e.g. {"Torino": 60}.',
+    )
+
+    def stale_after_days_for(self, site: str | None) -> float:
+        """The site's reading interval: its override, else ``stale_after_days``."""
+        return self.stale_after_days_by_site.get(site or "", self.stale_after_days)
+
     # --- alerts: rule thresholds (docs/alerts.md) ------------------------------------------
     alerts_due_lead_days: float = Field(
         default=14.0, description="adjustment_due fires when the P50 due date is this close."

@@ -140,3 +140,81 @@ def test_nan_in_drive_is_422_without_echo(client, auth, head):
     assert response.status_code == 422
     assert "NaN" not in response.text
     assert response.json()["detail"][0]["loc"] == ["body", "lead_mm"]
+
+
+def _post_readings(client, auth, axis: str, days_ago: list[float]) -> None:
+    from datetime import UTC, datetime, timedelta
+
+    now = datetime.now(UTC)
+    rows = [
+        {
+            "measured_at": (now - timedelta(days=d)).isoformat(),
+            "backlash_deg": 0.002,
+            "method": "laser_interferometer",
+        }
+        for d in days_ago
+    ]
+    response = client.post(
+        f"/api/v1/heads/DSH-0001/axes/{axis}/backlash",
+        json={"measurements": rows},
+        headers=auth["ingest"],
+    )
+    assert response.status_code == 201, response.text
+
+
+def test_stale_axes_flagged_and_filtered(client, auth, head):
+    _post_readings(client, auth, "A", [60, 45, 40])  # last reading 40 days ago: stale at 30
+    _post_readings(client, auth, "C", [20, 10, 2])
+    view = client.get("/api/v1/heads/DSH-0001", headers=auth["read"]).json()
+    assert view["stale"] is True
+    assert {a["name"]: a["stale"] for a in view["axes"]} == {"A": True, "C": False}
+    axis = client.get("/api/v1/heads/DSH-0001/axes/A", headers=auth["read"]).json()
+    assert axis["stale"] is True
+    client.post("/api/v1/heads", json={"serial": "NEW-1"}, headers=auth["admin"])
+    stale = client.get("/api/v1/heads?stale=true", headers=auth["read"]).json()
+    assert [h["serial"] for h in stale["items"]] == ["DSH-0001"] and stale["total"] == 1
+    fresh = client.get("/api/v1/heads?stale=false", headers=auth["read"]).json()
+    assert [h["serial"] for h in fresh["items"]] == ["NEW-1"]  # never measured is not stale
+    bad = client.get("/api/v1/heads?stale=maybe", headers=auth["read"])
+    assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "stale"]
+
+
+def test_stale_interval_per_site(db_url):
+    from fastapi.testclient import TestClient
+
+    from shimcast.auth.service import create_key
+    from shimcast.config import Settings
+    from shimcast.main import create_app
+
+    settings = Settings(
+        database_url=db_url, public_read=True, stale_after_days_by_site={"Augsburg": 60}
+    )
+    app = create_app(settings)
+    with app.state.sessionmaker() as session:
+        keys = {s: create_key(session, s, s)[1] for s in ("ingest", "admin")}
+    auth = {s: {"Authorization": f"Bearer {k}"} for s, k in keys.items()}
+    with TestClient(app) as client:
+        body = {"serial": "DSH-0001", "site": "Augsburg"}
+        assert client.post("/api/v1/heads", json=body, headers=auth["admin"]).status_code == 201
+        _post_readings(client, auth, "A", [60, 45, 40])
+        assert client.get("/api/v1/heads/DSH-0001").json()["stale"] is False
+    app.state.engine.dispose()
+
+
+def test_summaries_carry_pitch_radius_and_drive_defaults(client, auth, head):
+    summary = head["axes"][0]
+    assert abs(summary["wheel_pitch_radius_mm"] - 95.4929658) < 1e-6
+    drive = client.get("/api/v1/heads/DSH-0001/axes/A", headers=auth["read"]).json()["drive"]
+    assert "shim_thickness_mm" in drive["default_fields"]
+    assert "wheel_pitch_radius_mm" in drive["default_fields"]
+    body = {"wheel_pitch_radius_mm": 120.0, "shim_thickness_mm": 3.5}
+    response = client.put(
+        "/api/v1/heads/DSH-0001/axes/A/drive", json=body, headers=auth["maintain"]
+    )
+    assert response.status_code == 200, response.text
+    out = response.json()
+    assert out["wheel_pitch_radius_mm"] == 120.0
+    assert not {"shim_thickness_mm", "wheel_pitch_radius_mm"} & set(out["drive"]["default_fields"])
+    assert "lead_mm" in out["drive"]["default_fields"]
+    listed = client.get("/api/v1/heads", headers=auth["read"]).json()["items"][0]
+    assert listed["axes"][0]["wheel_pitch_radius_mm"] == 120.0

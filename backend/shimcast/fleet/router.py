@@ -2,10 +2,11 @@
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Query
+from fastapi import APIRouter, Depends, Query, Request
 from sqlalchemy.orm import Session
 
 from shimcast.auth.dependencies import require_scope
+from shimcast.config import Settings
 from shimcast.database import get_session
 from shimcast.estimates import service as estimates
 from shimcast.fleet import service
@@ -26,10 +27,17 @@ SessionDep = Annotated[Session, Depends(get_session)]
 Limit = Annotated[int, Query(ge=1, le=5000)]
 
 
-def axis_out(session: Session, axis) -> AxisOut:
+def app_settings(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+SettingsDep = Annotated[Settings, Depends(app_settings)]
+
+
+def axis_out(session: Session, axis, settings: Settings) -> AxisOut:
     estimate = estimates.get_estimate(session, axis.id)
     open_alerts = service.open_alert_counts(session, [axis.id]).get(axis.id, 0)
-    summary = service.axis_summary(axis, estimate, open_alerts)
+    summary = service.axis_summary(axis, estimate, open_alerts, settings)
     return AxisOut(
         **summary.model_dump(),
         serial=axis.head.serial,
@@ -39,44 +47,57 @@ def axis_out(session: Session, axis) -> AxisOut:
 
 
 @router.post("", status_code=201, dependencies=[Depends(require_scope("admin"))])
-def create_head(body: HeadCreate, session: SessionDep) -> HeadOut:
+def create_head(body: HeadCreate, session: SessionDep, settings: SettingsDep) -> HeadOut:
     head = service.create_head(session, body)
-    return service.head_view(session, head)
+    return service.head_view(session, head, settings)
 
 
 @router.get("", dependencies=[Depends(require_scope("read"))])
 def list_heads(
     session: SessionDep,
+    settings: SettingsDep,
     site: str | None = None,
     status: AxisStatus | None = None,
+    stale: Annotated[
+        bool | None, Query(description="Only heads with (true) or without (false) a stale axis.")
+    ] = None,
     q: Annotated[str | None, Query(max_length=100)] = None,
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[HeadOut]:
     total, items = service.list_heads(
-        session, site=site, status_filter=status, q=q, limit=limit, offset=offset
+        session,
+        site=site,
+        status_filter=status,
+        stale=stale,
+        q=q,
+        limit=limit,
+        offset=offset,
+        settings=settings,
     )
     return Page(total=total, items=items)
 
 
 @router.get("/{serial}", dependencies=[Depends(require_scope("read"))])
-def get_head(serial: str, session: SessionDep) -> HeadOut:
-    return service.head_view(session, service.get_head(session, serial))
+def get_head(serial: str, session: SessionDep, settings: SettingsDep) -> HeadOut:
+    return service.head_view(session, service.get_head(session, serial), settings)
 
 
 @router.patch("/{serial}", dependencies=[Depends(require_scope("admin"))])
-def patch_head(serial: str, body: HeadPatch, session: SessionDep) -> HeadOut:
-    return service.head_view(session, service.patch_head(session, serial, body))
+def patch_head(serial: str, body: HeadPatch, session: SessionDep, settings: SettingsDep) -> HeadOut:
+    return service.head_view(session, service.patch_head(session, serial, body), settings)
 
 
 @router.get("/{serial}/axes/{axis}", dependencies=[Depends(require_scope("read"))])
-def get_axis(axis: AxisDep, session: SessionDep) -> AxisOut:
-    return axis_out(session, axis)
+def get_axis(axis: AxisDep, session: SessionDep, settings: SettingsDep) -> AxisOut:
+    return axis_out(session, axis, settings)
 
 
 @router.put("/{serial}/axes/{axis}/drive", dependencies=[Depends(require_scope("maintain"))])
-def replace_drive(axis: AxisDep, body: DriveIn, session: SessionDep) -> AxisOut:
+def replace_drive(
+    axis: AxisDep, body: DriveIn, session: SessionDep, settings: SettingsDep
+) -> AxisOut:
     row = service.replace_drive(session, axis, body)
     estimates.rerun_axis(session, row)
     session.commit()
-    return axis_out(session, row)
+    return axis_out(session, row, settings)

@@ -53,6 +53,10 @@ class DriveOut(OutModel):
     shim_model: ShimModelName
     lead_angle_deg: float
     reduction_ratio: float
+    default_fields: list[str] = Field(
+        default_factory=list,
+        description="Fields left at the server default (not given, or given as the default value).",
+    )
 
 
 class HeadCreate(StrictModel):
@@ -99,6 +103,8 @@ class AxisSummary(OutModel):
     due_reason: str | None = None
     open_alerts: int
     last_measured_at: datetime | None
+    stale: bool = False
+    wheel_pitch_radius_mm: float | None = None
 
 
 class HeadOut(OutModel):
@@ -107,6 +113,7 @@ class HeadOut(OutModel):
     machine: str
     site: str
     status: AxisStatus
+    stale: bool = False
     axes: list[AxisSummary]
 
 

@@ -1,6 +1,7 @@
 """Fleet use cases: heads, axes and their drives."""
 
 from collections.abc import Sequence
+from datetime import UTC, datetime, timedelta
 
 from fastapi import HTTPException, status
 from sqlalchemy import Select, func, or_, select
@@ -8,7 +9,8 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
 
 from shimcast.alerts.models import OPEN_STATUSES, Alert
-from shimcast.core.mechanics import WormDrive, geometry_errors
+from shimcast.config import Settings
+from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, geometry_errors
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
@@ -31,6 +33,12 @@ def drive_out(axis: Axis) -> dict:
     values = {name: getattr(axis, name) for name in DRIVE_FIELDS}
     values["wheel_pitch_radius_mm"] = drive.effective_wheel_pitch_radius_mm
     values["wheel_pitch_radius_is_default"] = axis.wheel_pitch_radius_mm is None
+    defaults = WormDrive()
+    values["default_fields"] = [
+        name
+        for name in DRIVE_FIELDS
+        if getattr(axis, name) is None or getattr(axis, name) == getattr(defaults, name)
+    ]
     values["lead_angle_deg"] = drive.lead_angle_deg
     values["reduction_ratio"] = drive.reduction_ratio
     return values
@@ -135,7 +143,20 @@ def open_alert_counts(session: Session, axis_ids: Sequence[int]) -> dict[int, in
     return dict(rows.all())
 
 
-def axis_summary(axis: Axis, estimate: AxisEstimate | None, open_alerts: int) -> AxisSummary:
+def is_stale(last_measured_at: datetime | None, now: datetime, interval_days: float) -> bool:
+    """Stale: measured once, but not within the site's reading interval. Never measured is
+    ``unknown`` (no estimate yet), not stale."""
+    if last_measured_at is None:
+        return False
+    if last_measured_at.tzinfo is None:
+        last_measured_at = last_measured_at.replace(tzinfo=UTC)
+    return now - last_measured_at > timedelta(days=interval_days)
+
+
+def axis_summary(
+    axis: Axis, estimate: AxisEstimate | None, open_alerts: int, settings: Settings
+) -> AxisSummary:
+    last = estimate.last_measured_at if estimate else None
     return AxisSummary(
         name=axis.name,
         status=estimate.status if estimate else "unknown",
@@ -148,7 +169,9 @@ def axis_summary(axis: Axis, estimate: AxisEstimate | None, open_alerts: int) ->
         due_p90=estimate.due_p90 if estimate else None,
         due_reason=estimate.due_reason if estimate else None,
         open_alerts=open_alerts,
-        last_measured_at=estimate.last_measured_at if estimate else None,
+        last_measured_at=last,
+        stale=is_stale(last, datetime.now(UTC), settings.stale_after_days_for(axis.head.site)),
+        wheel_pitch_radius_mm=drive_of(axis).effective_wheel_pitch_radius_mm,
     )
 
 
@@ -168,7 +191,7 @@ def _head_filter(query: Select, site: str | None, q: str | None) -> Select:
     return query
 
 
-def _summaries(session: Session, head_ids) -> list[dict]:
+def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
     """Heads with their axis summaries from one joined query over the stored summary columns.
 
     ``head_ids`` is a subquery of head ids, so the cost follows the number of heads, not the
@@ -199,6 +222,10 @@ def _summaries(session: Session, head_ids) -> list[dict]:
             e.due_reason,
             e.last_measured_at,
             func.coalesce(alerts.c.n, 0),
+            Axis.wheel_pitch_radius_mm,
+            Axis.lead_mm,
+            Axis.worm_starts,
+            Axis.wheel_teeth,
         )
         .where(Head.id.in_(head_ids))
         .outerjoin(Axis, Axis.head_id == Head.id)
@@ -207,6 +234,7 @@ def _summaries(session: Session, head_ids) -> list[dict]:
         .order_by(Head.serial, Axis.name)
     ).all()
     heads: list[dict] = []
+    now = datetime.now(UTC)
     for row in rows:
         if not heads or heads[-1]["serial"] != row[0]:
             heads.append(
@@ -228,15 +256,20 @@ def _summaries(session: Session, head_ids) -> list[dict]:
                 "due_reason": row[13],
                 "last_measured_at": row[14],
                 "open_alerts": row[15],
+                "stale": is_stale(row[14], now, settings.stale_after_days_for(row[3])),
+                "wheel_pitch_radius_mm": row[16]
+                if row[16] is not None
+                else default_wheel_pitch_radius_mm(row[17], row[18], row[19]),
             }
         )
     for head in heads:
         head["status"] = worst_status(axis["status"] for axis in head["axes"])
+        head["stale"] = any(axis["stale"] for axis in head["axes"])
     return heads
 
 
-def head_view(session: Session, head: Head) -> dict:
-    return _summaries(session, select(Head.id).where(Head.id == head.id))[0]
+def head_view(session: Session, head: Head, settings: Settings) -> dict:
+    return _summaries(session, select(Head.id).where(Head.id == head.id), settings)[0]
 
 
 def list_heads(
@@ -244,15 +277,22 @@ def list_heads(
     *,
     site: str | None,
     status_filter: str | None,
+    stale: bool | None,
     q: str | None,
     limit: int,
     offset: int,
+    settings: Settings,
 ) -> tuple[int, list[dict]]:
     ids = _head_filter(select(Head.id), site, q)
-    if status_filter is None:
+    if status_filter is None and stale is None:
         total = session.scalar(_head_filter(select(func.count(Head.id)), site, q)) or 0
         page = ids.order_by(Head.serial).limit(limit).offset(offset).subquery()
-        return total, _summaries(session, select(page.c.id))
-    # A head's status is derived from its axes, so filter on the derived value.
-    views = [v for v in _summaries(session, ids) if v["status"] == status_filter]
+        return total, _summaries(session, select(page.c.id), settings)
+    # Status and staleness are derived from the axes, so filter on the derived values.
+    views = [
+        v
+        for v in _summaries(session, ids, settings)
+        if (status_filter is None or v["status"] == status_filter)
+        and (stale is None or v["stale"] == stale)
+    ]
     return len(views), views[offset : offset + limit]

@@ -18,6 +18,7 @@ from shimcast.estimates.jobs import tune_periodically
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.measurements.router import router as measurements_router
+from shimcast.sources.router import router as sources_router
 from shimcast.web import frontend_dir
 from shimcast.web import router as web_router
 
@@ -63,6 +64,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         estimates_router,
         alerts_router,
         calc_router,
+        sources_router,
         web_router,
     ):
         app.include_router(router)

@@ -18,6 +18,7 @@ from shimcast.measurements.models import (
     ShimAdjustment,
     current_samples,
 )
+from shimcast.sources.models import Source, SourceGap
 
 metadata = Base.metadata
 
@@ -33,6 +34,8 @@ __all__ = [
     "Head",
     "PositioningRun",
     "ShimAdjustment",
+    "Source",
+    "SourceGap",
     "WebhookAttempt",
     "WebhookDelivery",
     "WebhookSubscription",

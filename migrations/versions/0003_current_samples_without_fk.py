@@ -29,5 +29,3 @@ def downgrade() -> None:
         batch_op.create_foreign_key(
             "fk_current_samples_axis_id_axes", "axes", ["axis_id"], ["id"], ondelete="CASCADE"
         )
-
-

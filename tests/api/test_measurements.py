@@ -161,7 +161,13 @@ def test_post_current_epoch_and_iso(client, auth, head, session):
     assert listing["total"] == 510 and len(listing["items"]) == 5
     times = [datetime.fromisoformat(item["t"]) for item in listing["items"]]
     assert times == sorted(times, reverse=True)  # newest first, like every list
-    assert set(listing["items"][0]) == {"t", "current_a", "position_deg", "velocity_deg_s"}
+    assert set(listing["items"][0]) == {
+        "t",
+        "current_a",
+        "position_deg",
+        "velocity_deg_s",
+        "load_pct",
+    }
     # The values survive the bulk path exactly (binary COPY on PostgreSQL): the newest five are
     # the first batch's last samples (the ISO batch of ten covers only its first second).
     sent = current_body(500)

@@ -381,15 +381,19 @@ def history_view(session: Session, axis: Axis, max_points: int = 5000) -> dict:
 def friction_track(session: Session, axis: Axis):
     from shimcast.measurements.service import current_days
 
+    days = current_days(session, axis)
+    # Amperes when any day has them; an axis whose connector reports only the drive load in
+    # percent is tracked in percent (over_preload compares a relative rise, so either serves).
+    in_amperes = any(d.friction_current_a is not None for d in days)
     features = [
         estimation.DailyFriction(
             t_day=float(d.day),
-            friction_current_a=d.friction_current_a,
+            friction_current_a=d.friction_current_a if in_amperes else d.friction_load_pct,
             duty_a_deg=d.duty_a_deg,
             n_samples=d.n_samples,
-            n_steady=d.n_constant_velocity,
+            n_steady=d.n_constant_velocity if in_amperes else d.n_steady_load,
         )
-        for d in current_days(session, axis)
+        for d in days
     ]
     return estimation.track_friction(features) if features else None
 

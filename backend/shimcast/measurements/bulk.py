@@ -16,7 +16,9 @@ from sqlalchemy.orm import Session
 
 from shimcast.schemas import EARLIEST, FUTURE_TOLERANCE
 
-OPTIONAL_COLUMNS = ("position_deg", "velocity_deg_s")
+OPTIONAL_COLUMNS = ("position_deg", "velocity_deg_s", "load_pct")
+SAMPLE_COLUMNS = ("current_a", *OPTIONAL_COLUMNS)
+"""The measured columns of ``current_samples``, in table order after axis_id and t_s."""
 MAX_ABS_CURRENT_A = 10_000.0
 MAX_ABS_ANGLE_DEG = 1e7
 MAX_ABS_VELOCITY_DEG_S = 1e5
@@ -34,10 +36,17 @@ class BatchError(Exception):
 
 @dataclass(frozen=True)
 class CurrentBatch:
+    """Samples of one axis, one array per column (None: the column is absent, stored NULL).
+
+    REST batches always carry ``current_a``; a connector's batch may carry the drive load in
+    percent (``load_pct``) instead, or only angles (``position_deg``).
+    """
+
     t_s: np.ndarray
-    current_a: np.ndarray
+    current_a: np.ndarray | None
     position_deg: np.ndarray | None
     velocity_deg_s: np.ndarray | None
+    load_pct: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -191,12 +200,12 @@ def pgcopy_binary(axis_id: int, batch: CurrentBatch) -> bytes:
     """The rows of ``current_samples`` in PostgreSQL's binary COPY format, built without a loop.
 
     Each tuple is int16 field count, then per field an int32 byte length (-1 for NULL) and the
-    big-endian value: int4 axis_id, float8 t_s, float8 current_a, float8 position, float8 velocity.
+    big-endian value: int4 axis_id, then float8 t_s and each of ``SAMPLE_COLUMNS``.
     The constant parts (counts, lengths, axis_id) come from one template row repeated; only the
     measured columns are written per row.
     """
-    values = {"t_s": batch.t_s, "current_a": batch.current_a}
-    values.update({name: getattr(batch, name) for name in OPTIONAL_COLUMNS})
+    values = {"t_s": batch.t_s}
+    values.update({name: getattr(batch, name) for name in SAMPLE_COLUMNS})
     dtype = [("n_fields", ">i2"), ("axis_id_len", ">i4"), ("axis_id", ">i4")]
     for name, column in values.items():
         dtype.append((f"{name}_len", ">i4"))
@@ -218,26 +227,22 @@ def pgcopy_binary(axis_id: int, batch: CurrentBatch) -> bytes:
 def write_current_batch(session: Session, axis_id: int, batch: CurrentBatch) -> None:
     """Append the batch inside the session's transaction: COPY on PostgreSQL, else executemany."""
     connection = session.connection()
+    names = ", ".join(("axis_id", "t_s", *SAMPLE_COLUMNS))
     if connection.dialect.name == "postgresql":
         cursor = connection.connection.dbapi_connection.cursor()
-        with cursor.copy(
-            "COPY current_samples (axis_id, t_s, current_a, position_deg, velocity_deg_s) "
-            "FROM STDIN (FORMAT BINARY)"
-        ) as copy:
+        with cursor.copy(f"COPY current_samples ({names}) FROM STDIN (FORMAT BINARY)") as copy:
             copy.write(pgcopy_binary(axis_id, batch))
         return
     n = len(batch)
     none_column = [None] * n
+    columns = [getattr(batch, name) for name in SAMPLE_COLUMNS]
     rows = zip(
         [axis_id] * n,
         batch.t_s.tolist(),
-        batch.current_a.tolist(),
-        batch.position_deg.tolist() if batch.position_deg is not None else none_column,
-        batch.velocity_deg_s.tolist() if batch.velocity_deg_s is not None else none_column,
+        *(none_column if column is None else column.tolist() for column in columns),
         strict=True,
     )
+    placeholders = ", ".join("?" * (2 + len(SAMPLE_COLUMNS)))
     connection.exec_driver_sql(
-        "INSERT INTO current_samples (axis_id, t_s, current_a, position_deg, velocity_deg_s) "
-        "VALUES (?, ?, ?, ?, ?)",
-        list(rows),
+        f"INSERT INTO current_samples ({names}) VALUES ({placeholders})", list(rows)
     )

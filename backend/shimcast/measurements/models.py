@@ -50,9 +50,12 @@ current_samples = Table(
     # resolve the axis first; whoever deletes an axis deletes its samples.
     Column("axis_id", Integer, nullable=False),
     Column("t_s", Float(53), nullable=False),
-    Column("current_a", Float(53), nullable=False),
+    # A connector's rows may carry only an angle, or a drive load in percent of rated current
+    # (MTConnect LOAD) when the rated current is unknown; REST rows always carry current_a.
+    Column("current_a", Float(53), nullable=True),
     Column("position_deg", Float(53), nullable=True),
     Column("velocity_deg_s", Float(53), nullable=True),
+    Column("load_pct", Float(53), nullable=True),
     Index("ix_current_samples_axis_t", "axis_id", "t_s"),
 )
 
@@ -93,6 +96,8 @@ class CurrentDay(Base):
 
     ``friction_current_a`` is the median |I| at near-constant velocity (a friction indicator);
     a day fed by several batches keeps the sample-weighted mean of the batch medians.
+    ``friction_load_pct`` is the same median of the drive load in percent, for axes whose
+    connector reports load without a rated current to turn it into amperes.
     """
 
     __tablename__ = "current_days"
@@ -105,3 +110,5 @@ class CurrentDay(Base):
     n_constant_velocity: Mapped[int] = mapped_column(Integer, default=0)
     friction_current_a: Mapped[float | None] = mapped_column(Float, nullable=True)
     duty_a_deg: Mapped[float] = mapped_column(Float, default=0.0)
+    n_steady_load: Mapped[int] = mapped_column(Integer, default=0)
+    friction_load_pct: Mapped[float | None] = mapped_column(Float, nullable=True)

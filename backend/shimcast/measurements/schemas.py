@@ -66,10 +66,13 @@ class CurrentAccepted(OutModel):
 
 
 class CurrentSampleOut(OutModel):
+    """A stored sample; rows from a connector may lack the current (load or angle only)."""
+
     t: datetime
-    current_a: float
+    current_a: float | None
     position_deg: float | None
     velocity_deg_s: float | None
+    load_pct: float | None = None
 
 
 class CurrentSeries(OutModel):
@@ -78,9 +81,10 @@ class CurrentSeries(OutModel):
     total: int
     decimated: bool
     t: list[datetime]
-    current_a: list[float]
+    current_a: list[float | None]
     position_deg: list[float | None]
     velocity_deg_s: list[float | None]
+    load_pct: list[float | None]
 
 
 class AdjustmentIn(StrictModel):

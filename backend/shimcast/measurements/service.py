@@ -1,5 +1,6 @@
 """Measurement use cases. Every write is one transaction: a bad batch stores nothing."""
 
+import math
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Annotated
@@ -75,11 +76,23 @@ def add_backlash(
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
 ) -> tuple[int, int]:
+    """``store_backlash`` and commit: (accepted, duplicates)."""
+    accepted, duplicates = store_backlash(session, axis, rows, spreads)
+    session.commit()
+    return accepted, duplicates
+
+
+def store_backlash(
+    session: Session,
+    axis: Axis,
+    rows: list[BacklashIn],
+    spreads: list[float | None] | None = None,
+) -> tuple[int, int]:
     """Store readings, skipping those whose idempotency ``key`` is already stored; then estimate.
 
     The database decides what is a duplicate (ON CONFLICT DO NOTHING on the axis's keys), so a
     gateway's retries racing each other are counted as duplicates, never fail. ``spreads``
-    (aligned with ``rows``) keeps the robust spread of aggregated readings.
+    (aligned with ``rows``) keeps the robust spread of aggregated readings. The caller commits.
     """
     now = utcnow()
     values: list[dict] = []
@@ -101,23 +114,32 @@ def add_backlash(
         stored = set(session.scalars(statement, keyed))
         fresh += [v for v in keyed if v["key"] in stored]
     estimates.ingest_readings(session, axis, [BacklashMeasurement(**v) for v in fresh])
-    session.commit()
     return len(fresh), len(rows) - len(fresh)
 
 
 def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
-    write_current_batch(session, axis.id, batch)
-    _fold_current_days(session, axis, batch)
+    store_samples(session, axis, batch)
     alerts.on_current_ingested(session, axis)
     session.commit()
     return len(batch)
 
 
+def store_samples(session: Session, axis: Axis, batch: CurrentBatch) -> None:
+    """Append samples and fold them into the daily friction features; the caller commits."""
+    write_current_batch(session, axis.id, batch)
+    _fold_current_days(session, axis, batch)
+
+
 def _fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None:
+    """Friction days from the current when the batch has it, else from the load in percent."""
     from shimcast.core.estimation import daily_friction_features
 
+    in_percent = batch.current_a is None
+    magnitude = batch.load_pct if in_percent else batch.current_a
+    if magnitude is None:
+        return  # angles only: no friction to learn
     features = daily_friction_features(
-        batch.t_s, batch.current_a, batch.velocity_deg_s, batch.position_deg
+        batch.t_s, magnitude, batch.velocity_deg_s, batch.position_deg
     )
     if not features:
         return
@@ -134,18 +156,34 @@ def _fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> Non
         day = days.get(number)
         if day is None:
             day = CurrentDay(
-                axis_id=axis.id, day=number, n_samples=0, n_constant_velocity=0, duty_a_deg=0.0
+                axis_id=axis.id,
+                day=number,
+                n_samples=0,
+                n_constant_velocity=0,
+                duty_a_deg=0.0,
+                n_steady_load=0,
             )
             session.add(day)
             days[number] = day
-        if feature.friction_current_a is not None and feature.n_steady:
-            weight_old, weight_new = day.n_constant_velocity, feature.n_steady
-            previous = day.friction_current_a or 0.0
-            weighted_sum = previous * weight_old + feature.friction_current_a * weight_new
-            day.friction_current_a = weighted_sum / (weight_old + weight_new)
-            day.n_constant_velocity = weight_old + weight_new
         day.n_samples += feature.n_samples
+        if in_percent:
+            day.n_steady_load, day.friction_load_pct = _weighted_median_mean(
+                day.n_steady_load, day.friction_load_pct, feature
+            )
+            continue
+        day.n_constant_velocity, day.friction_current_a = _weighted_median_mean(
+            day.n_constant_velocity, day.friction_current_a, feature
+        )
         day.duty_a_deg += feature.duty_a_deg or 0.0
+
+
+def _weighted_median_mean(weight_old: int, previous: float | None, feature) -> tuple:
+    """(n, m) after folding a batch's median in: m = (m_old·n_old + m_new·n_new)/(n_old + n_new)."""
+    if feature.friction_current_a is None or not feature.n_steady:
+        return weight_old, previous
+    weight_new = feature.n_steady
+    weighted_sum = (previous or 0.0) * weight_old + feature.friction_current_a * weight_new
+    return weight_old + weight_new, weighted_sum / (weight_old + weight_new)
 
 
 def current_days(session: Session, axis: Axis) -> list[CurrentDay]:
@@ -156,11 +194,24 @@ def current_days(session: Session, axis: Axis) -> list[CurrentDay]:
     )
 
 
+SAMPLE_SELECT = (
+    current_samples.c.t_s,
+    current_samples.c.current_a,
+    current_samples.c.position_deg,
+    current_samples.c.velocity_deg_s,
+    current_samples.c.load_pct,
+)
+
+
 def current_page(session: Session, axis: Axis, window: ListWindow) -> Page:
     """One page of stored samples, newest first (the volume table has no id: time orders it)."""
     columns = current_samples.c
     query = select(
-        columns.t_s, columns.current_a, columns.position_deg, columns.velocity_deg_s
+        columns.t_s,
+        columns.current_a,
+        columns.position_deg,
+        columns.velocity_deg_s,
+        columns.load_pct,
     ).where(columns.axis_id == axis.id)
     if window.since is not None:
         query = query.where(columns.t_s >= window.since.timestamp())
@@ -176,8 +227,9 @@ def current_page(session: Session, axis: Axis, window: ListWindow) -> Page:
             "current_a": current_a,
             "position_deg": position_deg,
             "velocity_deg_s": velocity_deg_s,
+            "load_pct": load_pct,
         }
-        for t_s, current_a, position_deg, velocity_deg_s in rows
+        for t_s, current_a, position_deg, velocity_deg_s, load_pct in rows
     ]
     return Page(total=total, items=items)
 
@@ -198,7 +250,7 @@ def current_series(
     so a request never drags an axis's whole history through the server.
     """
     import numpy as np
-    from tsdownsample import MinMaxLTTBDownsampler
+    from tsdownsample import NaNMinMaxLTTBDownsampler
 
     columns = current_samples.c
     if since is None:
@@ -207,7 +259,11 @@ def current_series(
             end_s = session.scalar(select(func.max(columns.t_s)).where(columns.axis_id == axis.id))
         since = datetime.fromtimestamp((end_s or 0.0) - DEFAULT_CURRENT_WINDOW_S, UTC)
     query = select(
-        columns.t_s, columns.current_a, columns.position_deg, columns.velocity_deg_s
+        columns.t_s,
+        columns.current_a,
+        columns.position_deg,
+        columns.velocity_deg_s,
+        columns.load_pct,
     ).where(columns.axis_id == axis.id)
     if since is not None:
         query = query.where(columns.t_s >= since.timestamp())
@@ -218,8 +274,11 @@ def current_series(
     decimated = total > max_points
     if decimated:
         t_s = np.fromiter((r[0] for r in rows), dtype=np.float64, count=total)
-        current_a = np.fromiter((r[1] for r in rows), dtype=np.float64, count=total)
-        index = MinMaxLTTBDownsampler().downsample(t_s, current_a, n_out=max_points)
+        # The thinning follows the current, else the load, else the angle (connector rows).
+        current_a = np.fromiter(
+            (_first_value(r[1], r[4], r[2]) for r in rows), dtype=np.float64, count=total
+        )
+        index = NaNMinMaxLTTBDownsampler().downsample(t_s, current_a, n_out=max_points)
         rows = [rows[i] for i in index]
     return {
         "total": total,
@@ -228,7 +287,12 @@ def current_series(
         "current_a": [r[1] for r in rows],
         "position_deg": [r[2] for r in rows],
         "velocity_deg_s": [r[3] for r in rows],
+        "load_pct": [r[4] for r in rows],
     }
+
+
+def _first_value(*values: float | None) -> float:
+    return next((v for v in values if v is not None), math.nan)
 
 
 def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:

@@ -1,0 +1,103 @@
+"""POST/GET/PATCH/DELETE /api/v1/sources: validation, scopes, status fields."""
+
+import pytest
+
+URL = "/api/v1/sources"
+
+
+def body(**changes) -> dict:
+    base = {
+        "kind": "mtconnect",
+        "url": "http://127.0.0.1:5000",
+        "serial": "DSH-0001",
+        "device": "OKUMA",
+        "axes": {
+            "A": {"angle": "LB1actw", "load": "LB1load"},
+            "C": {"angle": "LC3actw", "load": "LC3load", "rated_current_a": 12.0},
+        },
+    }
+    return {**base, **changes}
+
+
+def test_create_read_patch_delete(client, auth, head):
+    response = client.post(URL, json=body(), headers=auth["admin"])
+    assert response.status_code == 201, response.text
+    source = response.json()
+    assert source["serial"] == "DSH-0001" and source["interval_s"] == 1.0
+    assert source["axes"]["C"] == {
+        "angle": "LC3actw",
+        "angle_motor": None,
+        "load": "LC3load",
+        "current": None,
+        "rated_current_a": 12.0,
+    }
+    assert source["status"] == {
+        "state": "idle",
+        "last_sequence": None,
+        "instance_id": None,
+        "samples": 0,
+        "gaps": 0,
+        "restarts": 0,
+        "last_error": None,
+        "last_seen_at": None,
+    }
+    one = client.get(f"{URL}/{source['id']}", headers=auth["read"]).json()
+    assert one == source
+    listing = client.get(URL, params={"serial": "DSH-0001"}, headers=auth["read"]).json()
+    assert listing["total"] == 1 and listing["items"][0]["id"] == source["id"]
+    assert client.get(URL, params={"serial": "NOPE"}, headers=auth["read"]).json()["total"] == 0
+    patched = client.patch(
+        f"{URL}/{source['id']}", json={"interval_s": 5, "enabled": False}, headers=auth["admin"]
+    )
+    assert patched.status_code == 200 and patched.json()["interval_s"] == 5
+    assert patched.json()["enabled"] is False
+    gaps = client.get(f"{URL}/{source['id']}/gaps", headers=auth["read"]).json()
+    assert gaps == {"total": 0, "items": []}
+    assert client.delete(f"{URL}/{source['id']}", headers=auth["admin"]).status_code == 204
+    assert client.get(f"{URL}/{source['id']}", headers=auth["read"]).status_code == 404
+
+
+def test_writes_need_admin(client, auth, head):
+    assert client.post(URL, json=body()).status_code == 401
+    for scope in ("read", "ingest", "maintain"):
+        assert client.post(URL, json=body(), headers=auth[scope]).status_code == 403
+    assert client.get(URL).status_code == 401
+
+
+@pytest.mark.parametrize(
+    ("changes", "loc"),
+    [
+        ({"kind": "modbus"}, ["body", "kind"]),
+        ({"url": "ftp://127.0.0.1/x"}, ["body"]),
+        ({"kind": "opcua", "url": "http://127.0.0.1:4840"}, ["body"]),
+        ({"url": "http://user:pw@127.0.0.1:5000"}, ["body"]),
+        ({"serial": "no such head"}, ["body", "serial"]),
+        ({"serial": "DSH-9999"}, ["body", "serial"]),
+        ({"axes": {}}, ["body", "axes"]),
+        ({"axes": {"B": {"angle": "x"}}}, ["body", "axes", "B", "[key]"]),
+        ({"axes": {"A": {"load": "x"}}}, ["body", "axes", "A", "angle"]),
+        ({"axes": {"A": {"angle": "x", "load": "x"}}}, ["body", "axes", "A"]),
+        ({"axes": {"A": {"angle": "x", "rated_current_a": 5}}}, ["body", "axes", "A"]),
+        ({"axes": {"A": {"angle": "x", "extra": 1}}}, ["body", "axes", "A", "extra"]),
+        ({"interval_s": 0}, ["body", "interval_s"]),
+        ({"interval_s": "NaN"}, ["body", "interval_s"]),
+    ],
+)
+def test_bad_bodies_name_the_field(client, auth, head, changes, loc):
+    response = client.post(URL, json=body(**changes), headers=auth["admin"])
+    assert response.status_code == 422, response.text
+    assert response.json()["detail"][0]["loc"] == loc
+    assert client.get(URL, headers=auth["read"]).json()["total"] == 0
+
+
+def test_patch_validation_and_unknown_ids(client, auth, head):
+    source = client.post(URL, json=body(), headers=auth["admin"]).json()
+    path = f"{URL}/{source['id']}"
+    response = client.patch(path, json={"url": "opc.tcp://127.0.0.1:4840"}, headers=auth["admin"])
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["body", "url"]
+    response = client.patch(path, json={"axes": None}, headers=auth["admin"])
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["body", "axes"]
+    for method in ("get", "delete"):
+        assert getattr(client, method)(f"{URL}/999", headers=auth["admin"]).status_code == 404
+    assert client.patch(f"{URL}/999", json={}, headers=auth["admin"]).status_code == 404
+    assert client.get(f"{URL}/0", headers=auth["admin"]).status_code == 422

@@ -1,5 +1,6 @@
 """The ``shimcast`` command: serve, migrate, demo, keys, tune."""
 
+import logging.config
 from typing import Annotated
 
 import typer
@@ -82,11 +83,15 @@ def serve(
     import uvicorn
 
     from shimcast.main import create_app
+    from shimcast.observability.logs import logging_config
 
+    settings = get_settings()
+    config = logging_config(settings.log_format, settings.log_level)
+    logging.config.dictConfig(config)
     migrate()
     if demo_if_empty:
         demo()
-    uvicorn.run(create_app(), host=host, port=port, log_level="info")
+    uvicorn.run(create_app(), host=host, port=port, log_config=config)
 
 
 if __name__ == "__main__":

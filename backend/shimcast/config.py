@@ -1,6 +1,7 @@
 """Service settings, read from the environment (prefix ``SHIMCAST_``)."""
 
 from functools import lru_cache
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -16,6 +17,10 @@ class Settings(BaseSettings):
     )
     max_current_samples_per_request: int = 100_000
     frontend_dir: str | None = None
+    log_format: Literal["json", "text"] = Field(
+        default="json", description="`shimcast serve` logs one JSON object a line, or text."
+    )
+    log_level: Literal["debug", "info", "warning", "error"] = "info"
     tune_interval_s: float = Field(
         default=86_400.0,
         ge=0,

@@ -19,6 +19,9 @@ from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.measurements.router import router as measurements_router
 from shimcast.sources.router import router as sources_router
+from shimcast.observability.metrics import instrument_pool, mark_process_dead
+from shimcast.observability.requests import RequestContextMiddleware
+from shimcast.observability.router import router as metrics_router
 from shimcast.web import frontend_dir
 from shimcast.web import router as web_router
 
@@ -26,6 +29,7 @@ from shimcast.web import router as web_router
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or get_settings()
     engine = make_engine(settings.database_url)
+    instrument_pool(engine)
     hub = AlertHub(settings)
 
     @asynccontextmanager
@@ -44,6 +48,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 tuning.cancel()
             await runtime.stop()
             engine.dispose()
+            mark_process_dead()
 
     app = FastAPI(
         title="Shimcast",
@@ -58,6 +63,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.sessionmaker.configure(info={HUB_KEY: hub})
     app.state.alerts_hub = hub
     errors.install(app)
+    app.add_middleware(RequestContextMiddleware)
     for router in (
         fleet_router,
         measurements_router,
@@ -65,6 +71,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         alerts_router,
         calc_router,
         sources_router,
+        metrics_router,
         web_router,
     ):
         app.include_router(router)

@@ -31,6 +31,7 @@ from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
 from shimcast.config import Settings
 from shimcast.database import utcnow
+from shimcast.observability import metrics
 
 log = logging.getLogger(__name__)
 
@@ -215,6 +216,7 @@ def record(maker: sessionmaker[Session], outcomes: list[Outcome], settings: Sett
                 # Up to 10 % jitter so receivers that come back are not hit by one wave.
                 delay *= 1.0 + 0.1 * random.random()
                 state, next_at, delivered_at = "pending", now + timedelta(seconds=delay), None
+            metrics.record_attempt(outcome.ok, dead=state == "dead")
             updates.append(
                 {
                     "id": claimed.delivery_id,

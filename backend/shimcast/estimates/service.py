@@ -21,6 +21,7 @@ from shimcast.database import utcnow
 from shimcast.estimates.models import AxisEstimate, FilterTuning
 from shimcast.fleet.models import Axis
 from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
+from shimcast.observability import metrics
 
 
 def to_day(moment: datetime) -> float:
@@ -125,6 +126,11 @@ def rerun_axis(session: Session, axis: Axis, params: estimation.FilterParams | N
 def ingest_readings(session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]) -> None:
     if not rows:
         return
+    with metrics.FILTER_UPDATE_SECONDS.time():
+        _ingest_readings(session, axis, rows)
+
+
+def _ingest_readings(session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]) -> None:
     params = current_params(session)
     estimate = _estimate_row(session, axis)
     state = _state(estimate)

@@ -22,6 +22,7 @@ from shimcast.measurements.models import (
     current_samples,
 )
 from shimcast.measurements.schemas import AdjustmentIn, BacklashIn
+from shimcast.observability import metrics
 from shimcast.schemas import Offset, Page, PastTime
 
 
@@ -114,6 +115,7 @@ def store_backlash(
         stored = set(session.scalars(statement, keyed))
         fresh += [v for v in keyed if v["key"] in stored]
     estimates.ingest_readings(session, axis, [BacklashMeasurement(**v) for v in fresh])
+    metrics.count_on_commit(session, metrics.READINGS_INGESTED, len(fresh))
     return len(fresh), len(rows) - len(fresh)
 
 
@@ -128,6 +130,7 @@ def store_samples(session: Session, axis: Axis, batch: CurrentBatch) -> None:
     """Append samples and fold them into the daily friction features; the caller commits."""
     write_current_batch(session, axis.id, batch)
     _fold_current_days(session, axis, batch)
+    metrics.count_on_commit(session, metrics.SAMPLES_INGESTED, len(batch))
 
 
 def _fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None:
@@ -337,6 +340,7 @@ def add_positioning(session: Session, axis: Axis, body) -> PositioningRun:
     session.add(reading)
     session.flush()
     estimates.ingest_readings(session, axis, [reading])
+    metrics.count_on_commit(session, metrics.READINGS_INGESTED, 1)
     session.commit()
     return run
 

@@ -4,6 +4,7 @@ from alembic import context
 
 from shimcast.config import get_settings
 from shimcast.database import make_engine
+from shimcast.migrate import include_name
 from shimcast.models import metadata
 
 config = context.config
@@ -36,6 +37,7 @@ def _run(connection) -> None:
         target_metadata=metadata,
         render_as_batch=connection.dialect.name == "sqlite",
         compare_type=True,
+        include_name=include_name,
     )
     with context.begin_transaction():
         context.run_migrations()

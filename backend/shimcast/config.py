@@ -17,6 +17,15 @@ class Settings(BaseSettings):
     )
     max_current_samples_per_request: int = 100_000
     frontend_dir: str | None = None
+    current_retention_days: float | None = Field(
+        default=None,
+        gt=0,
+        description="Forget motor-current samples older than this (None: keep all). Their daily "
+        "features stay. PostgreSQL drops whole months; SQLite deletes rows.",
+    )
+    current_partitions_ahead_months: int = Field(
+        default=2, ge=1, le=24, description="PostgreSQL: monthly partitions created this far ahead."
+    )
     log_format: Literal["json", "text"] = Field(
         default="json", description="`shimcast serve` logs one JSON object a line, or text."
     )

@@ -5,6 +5,8 @@ from pathlib import Path
 from alembic import command
 from alembic.config import Config
 
+from shimcast.measurements.partitions import is_partition
+
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -17,3 +19,8 @@ def alembic_config(database_url: str) -> Config:
 
 def upgrade(database_url: str, revision: str = "head") -> None:
     command.upgrade(alembic_config(database_url), revision)
+
+
+def include_name(name: str | None, type_: str, _parent_names) -> bool:
+    """What Alembic compares: every table but the partitions of a partitioned table."""
+    return not (type_ == "table" and name is not None and is_partition(name))

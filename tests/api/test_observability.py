@@ -78,7 +78,9 @@ def test_metrics_parse_and_count(client, auth, head):
         return value(after, family, sample, **labels) - value(before, family, sample, **labels)
 
     assert grew("shimcast_readings_ingested", "shimcast_readings_ingested_total") == 3
-    assert grew("shimcast_current_samples_ingested", "shimcast_current_samples_ingested_total") == 10
+    assert (
+        grew("shimcast_current_samples_ingested", "shimcast_current_samples_ingested_total") == 10
+    )
     assert grew("shimcast_filter_update_seconds", "shimcast_filter_update_seconds_count") >= 1
     # Latency is labelled by the route template, never by the raw path of one head.
     latency = "shimcast_http_request_duration_seconds"
@@ -103,7 +105,7 @@ def test_request_id_is_echoed_or_made(client):
     other = client.get("/api/v1/health")
     assert other.headers["x-request-id"] != made.headers["x-request-id"]
     # A header that could forge log lines is replaced, not echoed.
-    hostile = client.get("/api/v1/health", headers={"X-Request-ID": "x\" injected=1"})
+    hostile = client.get("/api/v1/health", headers={"X-Request-ID": 'x" injected=1'})
     assert hostile.headers["x-request-id"] != 'x" injected=1'
     assert len(hostile.headers["x-request-id"]) == 32
 

@@ -43,6 +43,8 @@ class BacklashMeasurement(Base):
 # Motor-current samples are the volume table (millions of rows per axis): a narrow Core table
 # without a surrogate key, written by COPY / executemany and never through the ORM. Times are
 # epoch seconds (UTC by definition): day bucketing is then the same SQL on SQLite and PostgreSQL.
+# On PostgreSQL the table is range-partitioned by month on t_s (measurements/partitions.py,
+# migration 0005); SQLite keeps one plain table.
 current_samples = Table(
     "current_samples",
     Base.metadata,
@@ -57,6 +59,7 @@ current_samples = Table(
     Column("velocity_deg_s", Float(53), nullable=True),
     Column("load_pct", Float(53), nullable=True),
     Index("ix_current_samples_axis_t", "axis_id", "t_s"),
+    postgresql_partition_by="RANGE (t_s)",
 )
 
 

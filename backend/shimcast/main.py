@@ -18,10 +18,10 @@ from shimcast.estimates.jobs import tune_periodically
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.measurements.router import router as measurements_router
-from shimcast.sources.router import router as sources_router
 from shimcast.observability.metrics import instrument_pool, mark_process_dead
 from shimcast.observability.requests import RequestContextMiddleware
 from shimcast.observability.router import router as metrics_router
+from shimcast.sources.router import router as sources_router
 from shimcast.web import frontend_dir
 from shimcast.web import router as web_router
 

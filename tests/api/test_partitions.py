@@ -14,7 +14,7 @@ from shimcast.measurements import partitions
 from shimcast.migrate import upgrade
 
 POSTGRES_URL = os.environ.get("TEST_DATABASE_URL")
-COLUMNS = "axis_id, t_s, current_a, position_deg, velocity_deg_s"
+COLUMNS = "axis_id, t_s, current_a, position_deg, velocity_deg_s, load_pct"
 
 
 def epoch(*args) -> float:
@@ -49,6 +49,7 @@ def sample_rows(now_s: float) -> list[dict]:
             "current_a": 0.5 + i / 7.0,
             "position_deg": None if i % 4 == 0 else i * 1.5,
             "velocity_deg_s": None if i % 5 == 0 else -i / 3.0,
+            "load_pct": None if i % 2 else 10.0 + i,
         }
         for i, t in enumerate(times)
     ]
@@ -61,7 +62,7 @@ def all_rows(connection) -> list[tuple]:
 
 def test_partition_migration_keeps_every_row(fresh_postgres):
     url = fresh_postgres
-    upgrade(url, "0004")
+    upgrade(url, "0005")
     engine = create_engine(url)
     now_s = datetime.now(UTC).timestamp()
     rows = sample_rows(now_s)
@@ -69,7 +70,7 @@ def test_partition_migration_keeps_every_row(fresh_postgres):
         connection.execute(
             text(
                 f"INSERT INTO current_samples ({COLUMNS}) VALUES "
-                "(:axis_id, :t_s, :current_a, :position_deg, :velocity_deg_s)"
+                "(:axis_id, :t_s, :current_a, :position_deg, :velocity_deg_s, :load_pct)"
             ),
             rows,
         )
@@ -107,7 +108,7 @@ def test_partition_migration_keeps_every_row(fresh_postgres):
 
     from shimcast.migrate import alembic_config
 
-    command.downgrade(alembic_config(url), "0004")
+    command.downgrade(alembic_config(url), "0005")
     with engine.begin() as connection:
         assert all_rows(connection) == before
     upgrade(url, "head")

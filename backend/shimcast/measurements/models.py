@@ -44,7 +44,7 @@ class BacklashMeasurement(Base):
 # without a surrogate key, written by COPY / executemany and never through the ORM. Times are
 # epoch seconds (UTC by definition): day bucketing is then the same SQL on SQLite and PostgreSQL.
 # On PostgreSQL the table is range-partitioned by month on t_s (measurements/partitions.py,
-# migration 0005); SQLite keeps one plain table.
+# migration 0006); SQLite keeps one plain table.
 current_samples = Table(
     "current_samples",
     Base.metadata,

@@ -5,8 +5,8 @@ with a default partition and one partition per month from the oldest stored samp
 ahead, and every row is copied across (the counts are compared before the old table is dropped).
 SQLite keeps its plain table.
 
-Revision ID: 0005
-Revises: 0004
+Revision ID: 0006
+Revises: 0005
 Create Date: 2026-12-15
 """
 
@@ -18,12 +18,11 @@ from sqlalchemy import text
 
 from shimcast.measurements import partitions
 
-revision: str = "0005"
-down_revision: str | None = "0004"
+revision: str = "0006"
+down_revision: str | None = "0005"
 branch_labels: str | Sequence[str] | None = None
 depends_on: str | Sequence[str] | None = None
 
-COLUMNS = "axis_id, t_s, current_a, position_deg, velocity_deg_s"
 AHEAD_MONTHS = 2
 
 
@@ -33,11 +32,10 @@ def upgrade() -> None:
         return
     op.execute("ALTER TABLE current_samples RENAME TO current_samples_unpartitioned")
     op.execute("ALTER INDEX ix_current_samples_axis_t RENAME TO ix_current_samples_unpartitioned")
+    # LIKE: the same columns, types and NOT NULLs, whatever earlier revisions made them.
     op.execute(
-        "CREATE TABLE current_samples ("
-        "axis_id INTEGER NOT NULL, t_s DOUBLE PRECISION NOT NULL, "
-        "current_a DOUBLE PRECISION NOT NULL, position_deg DOUBLE PRECISION, "
-        "velocity_deg_s DOUBLE PRECISION) PARTITION BY RANGE (t_s)"
+        "CREATE TABLE current_samples (LIKE current_samples_unpartitioned INCLUDING DEFAULTS) "
+        "PARTITION BY RANGE (t_s)"
     )
     op.execute("CREATE INDEX ix_current_samples_axis_t ON current_samples (axis_id, t_s)")
     op.execute(f"CREATE TABLE {partitions.DEFAULT_PARTITION} PARTITION OF current_samples DEFAULT")
@@ -48,10 +46,7 @@ def upgrade() -> None:
             partitions.month_of(first), partitions.month_of(time.time())
         )
         partitions.ensure_months(connection, months)
-    op.execute(
-        f"INSERT INTO current_samples ({COLUMNS}) "
-        f"SELECT {COLUMNS} FROM current_samples_unpartitioned"
-    )
+    op.execute("INSERT INTO current_samples SELECT * FROM current_samples_unpartitioned")
     copied, stored = connection.execute(
         text(
             "SELECT (SELECT count(*) FROM current_samples), "
@@ -69,14 +64,7 @@ def downgrade() -> None:
         return
     op.execute("ALTER TABLE current_samples RENAME TO current_samples_partitioned")
     op.execute("ALTER INDEX ix_current_samples_axis_t RENAME TO ix_current_samples_partitioned")
-    op.execute(
-        "CREATE TABLE current_samples ("
-        "axis_id INTEGER NOT NULL, t_s DOUBLE PRECISION NOT NULL, "
-        "current_a DOUBLE PRECISION NOT NULL, position_deg DOUBLE PRECISION, "
-        "velocity_deg_s DOUBLE PRECISION)"
-    )
-    op.execute(
-        f"INSERT INTO current_samples ({COLUMNS}) SELECT {COLUMNS} FROM current_samples_partitioned"
-    )
+    op.execute("CREATE TABLE current_samples (LIKE current_samples_partitioned INCLUDING DEFAULTS)")
+    op.execute("INSERT INTO current_samples SELECT * FROM current_samples_partitioned")
     op.execute("DROP TABLE current_samples_partitioned")
     op.execute("CREATE INDEX ix_current_samples_axis_t ON current_samples (axis_id, t_s)")

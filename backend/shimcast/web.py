@@ -59,4 +59,5 @@ def dashboard_features(request: Request) -> dict[str, bool]:
         "alerts": "/api/v1/alerts" in paths,
         "alert_ack": "/api/v1/alerts/{alert_id}/ack" in paths,
         "events": "/api/v1/events" in paths,
+        "jobs": "/api/v1/jobs" in paths,
     }

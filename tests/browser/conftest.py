@@ -163,7 +163,7 @@ class Tab:
         self.page.fill("#signin-key", key)
         self.page.click("#signin-form button[type=submit]")
         self.page.wait_for_function(
-            "document.getElementById('signin-button').textContent === 'Sign out'"
+            "document.getElementById('signin-button').dataset.signedIn === '1'"
         )
 
 

@@ -14,6 +14,12 @@ DOCS_SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 STATUS_RANK = {"ok": 0, "unknown": 1, "plan": 2, "due": 3, "overdue": 4}
 
 
+def arcsec_text(deg: float) -> str:
+    """The dashboard's default display of an angle: arc-seconds, 2 decimals below 10″."""
+    value = deg * 3600
+    return f"{value:.2f}″" if abs(value) < 10 else f"{value:.1f}″"
+
+
 def visible_serials(page) -> list[str]:
     return page.eval_on_selector_all(
         "#fleet-body tr.head-first", "rows => rows.map(r => r.dataset.serial)"
@@ -47,7 +53,7 @@ def test_fleet_lists_heads_and_filters(tab, server):
     assert page.locator("#fleet-body tr").count() == sum(len(h["axes"]) for h in heads)
     # Each status chip carries its word, not only its colour.
     for row in page.locator("#fleet-body tr").all():
-        assert row.locator(".chip").inner_text() == row.get_attribute("data-status")
+        assert row.locator(".chip[data-status]").inner_text() == row.get_attribute("data-status")
 
     site = heads[0]["site"]
     page.select_option("#f-site", site)
@@ -79,9 +85,18 @@ def test_fleet_lists_heads_and_filters(tab, server):
     first_head = next(h for h in heads if h["serial"] == first)
     if any(h["status"] == "overdue" for h in heads):
         assert first_head["status"] == "overdue"
-    n_sites = len({h["site"] for h in heads})
-    assert page.evaluate("document.getElementById('timeline').data.length") == n_sites + 1
-    assert page.locator("#timeline .barlayer .trace").count() == n_sites
+    # Due-date chart: one row per axis due (or overdue) within 12 months, soonest P50 first.
+    now = datetime.now(UTC)
+    due = sorted(
+        (now if a["status"] == "overdue" else datetime.fromisoformat(a["due_p50"]), h["serial"])
+        for h in heads
+        for a in h["axes"]
+        if a["status"] == "overdue"
+        or (a["due_p50"] and datetime.fromisoformat(a["due_p50"]) < now + timedelta(days=365))
+    )
+    rows = page.evaluate("document.getElementById('timeline').data[1].y")
+    assert len(rows) == len(due)
+    assert [r.split()[0] for r in rows] == [serial for _, serial in due]
     assert tab.errors == []
 
 
@@ -92,7 +107,7 @@ def test_head_page_shows_both_axes(tab, server):
     assert page.locator(".axis-card").count() == len(head["axes"])
     for axis in head["axes"]:
         card = page.locator(f'.axis-card[data-axis="{axis["name"]}"]')
-        assert card.locator(".chip").inner_text() == axis["status"]
+        assert card.locator(".chip[data-status]").inner_text() == axis["status"]
         n = page.evaluate(f"document.getElementById('trend-{axis['name']}').data.length")
         history = server.get(f"/api/v1/heads/DSH-0001/axes/{axis['name']}/history")
         assert n == 4 + (1 if history["fan"] else 0)
@@ -155,7 +170,7 @@ def test_axis_page_draws_expected_traces(tab, server):
     assert page.evaluate("document.getElementById('pos-chart').data.length") == 4
     assert page.evaluate("document.getElementById('pos-trend').data[0].x.length") == len(runs)
     b_text = page.locator('[data-figure="B"]').inner_text()
-    assert b_text == f"{runs[0]['figures']['reversal_value_deg']:.4f}°"
+    assert b_text == arcsec_text(runs[0]["figures"]["reversal_value_deg"])
     assert tab.errors == []
 
 
@@ -167,18 +182,36 @@ def test_positioning_hidden_without_runs(tab, server):
 
 
 def test_unit_switch_scales_and_persists(tab, server):
+    """Arc-seconds by default; degrees and µm at the pitch circle (δ = β·r_p) on the switch."""
+    import math
+
+    axis = server.get("/api/v1/heads/DSH-0001/axes/A")
+    limit, r_p = axis["limit_deg"], axis["wheel_pitch_radius_mm"]
     tab.open("/heads/DSH-0001/axes/A")
     page = tab.page
-    limit = server.get("/api/v1/heads/DSH-0001/axes/A")["limit_deg"]
     y_limit = "document.getElementById('trend').data.find(t => t.name === 'limit').y[0]"
-    assert page.evaluate(y_limit) == pytest.approx(limit)
-    page.click('.unit-switch button[data-unit="arcsec"]')
-    page.wait_for_function(f"{y_limit} > 1")
-    assert page.evaluate(y_limit) == pytest.approx(limit * 3600)
-    tab.open("/heads/DSH-0001/axes/A")
     assert page.evaluate(y_limit) == pytest.approx(limit * 3600)
     assert "″" in page.locator("#axis-sub").inner_text()
     page.click('.unit-switch button[data-unit="deg"]')
+    page.wait_for_function(f"{y_limit} < 1")
+    assert page.evaluate(y_limit) == pytest.approx(limit)
+    assert f"{limit:.4f}°" in page.locator("#axis-sub").inner_text()
+    page.click('.unit-switch button[data-unit="um"]')
+    um = limit * math.pi / 180 * r_p * 1000
+    page.wait_for_function(f"Math.abs({y_limit} - {um}) < 1e-6")
+    assert "µm" in page.locator("#axis-sub").inner_text()
+    assert "µm" in page.locator("#shim-body").inner_text()
+    assert "µm" in page.locator("label[for=adj-before]").inner_text()
+    # The choice persists, and every page follows it: fleet table, head cards, drive table.
+    tab.open("/")
+    row = page.locator("#fleet-body tr[data-serial='DSH-0001'][data-axis='A']")
+    expected = axis["backlash_deg"] * math.pi / 180 * r_p * 1000
+    assert row.locator("td.num").first.inner_text().startswith(f"{expected:.2f} µm")
+    tab.open("/heads/DSH-0001")
+    assert "µm" in page.locator(".axis-card[data-axis=A] .big").inner_text()
+    assert "µm" in page.locator("#drive tr[data-field=backlash_limit_deg]").inner_text()
+    page.click('.unit-switch button[data-unit="arcsec"]')
+    page.wait_for_function("document.querySelector('.axis-card[data-axis=A] .big').textContent.includes('″')")
     assert tab.errors == []
 
 
@@ -195,8 +228,8 @@ def test_recording_an_adjustment_reaches_the_api(tab, server):
     assert server.get(path)["total"] == before
     tab.sign_in(server.keys["maintain"])
     page.fill("#adj-shim", "-0.007")
-    page.fill("#adj-before", "0.0049")
-    page.fill("#adj-after", "0.0008")
+    page.fill("#adj-before", "17.64")  # arc-seconds, the default unit
+    page.fill("#adj-after", "2.88")
     page.fill("#adj-tech", "Browser Test")
     page.click("#adj-form button[type=submit]")
     page.wait_for_selector("#adj-msg.success")
@@ -205,6 +238,7 @@ def test_recording_an_adjustment_reaches_the_api(tab, server):
     newest = after["items"][0]
     assert newest["shim_change_mm"] == pytest.approx(-0.007)
     assert newest["backlash_before_deg"] == pytest.approx(0.0049)
+    assert newest["backlash_after_deg"] == pytest.approx(0.0008)
     assert newest["technician"] == "Browser Test"
     page.wait_for_function("document.body.dataset.ready === '1'")
     assert tab.errors == []

@@ -1,6 +1,8 @@
-// Alert lists with acknowledge buttons, shared by the head and axis pages.
+// Alert lists with acknowledge buttons, shared by the head and axis pages. The text is built
+// from the alert's rule and details, so it follows the viewer's language and unit.
 import { api, apiKey, describeError } from "./api.js";
-import { esc, fmtDateTime, severityChipHtml } from "./format.js";
+import { angleUnit, esc, fmtDate, fmtDateTime, fmtRelative, num, severityChipHtml } from "./format.js";
+import { t } from "./i18n.js";
 import { askForKey } from "./shell.js";
 
 export async function loadAlerts({ serial, axis, limit = 20 }) {
@@ -12,57 +14,120 @@ export async function loadAlerts({ serial, axis, limit = 20 }) {
 /** Load and draw a page's alert list; ``query`` narrows it (serial, axis). */
 export async function refreshAlertList(list, available, query, renderOptions) {
   if (!available) {
-    list.innerHTML = '<li class="muted">Alerts are not available on this server yet.</li>';
+    list.innerHTML = `<li class="muted">${esc(t("alerts.unavailable"))}</li>`;
     return;
   }
   try {
     const page = await loadAlerts({ ...query, limit: 20 });
+    renderOptions?.onItems?.(page.items);
     renderAlerts(list, page.items, renderOptions);
   } catch (error) {
     list.innerHTML = `<li class="muted">${esc(describeError(error))}</li>`;
   }
 }
 
-export function renderAlerts(list, items, { withAxis = false, canAck = true, onChange } = {}) {
+/** When a due date is: "now" once it has passed, else the date and how far away. */
+function whenDue(iso) {
+  if (!iso) return "–";
+  return Date.parse(iso) <= Date.now() ? t("due.now") : `${fmtDate(iso)} (${fmtRelative(iso)})`;
+}
+
+/** The alert's sentence in the viewer's language and unit; the server's summary if the rule is new. */
+export function alertText(alert, U = angleUnit(null)) {
+  const d = alert.details || {};
+  switch (alert.rule) {
+    case "limit_exceeded":
+      if (d.backlash_deg === undefined) break;
+      return t("alert.limit_exceeded", { value: U.angle(d.backlash_deg), limit: U.angle(d.limit_deg) });
+    case "adjustment_due":
+      if (!d.due_p50) break;
+      return Date.parse(d.due_p50) <= Date.now() ? t("alert.adjustment_due.now")
+        : t("alert.adjustment_due", { when: whenDue(d.due_p50) });
+    case "adjustment_planned":
+      if (!d.due_p10) break;
+      return Date.parse(d.due_p10) <= Date.now() ? t("alert.adjustment_planned.now")
+        : t("alert.adjustment_planned", { when: whenDue(d.due_p10) });
+    case "abnormal_jump":
+      if (!d.step_at) break;
+      return t("alert.abnormal_jump", { when: fmtDateTime(d.step_at) });
+    case "over_preload":
+      if (d.share === undefined) break;
+      return t("alert.over_preload", { share: num(100 * d.share, 0) });
+    case "stale_data":
+      return t("alert.stale_data");
+    default:
+      break;
+  }
+  return alert.summary || alert.rule;
+}
+
+function stateText(a) {
+  if (a.status === "resolved") return t("alerts.resolved", { when: fmtDateTime(a.resolved_at) });
+  if (a.status === "acknowledged") {
+    const by = a.acknowledged_by ? t("alerts.by", { who: a.acknowledged_by }) : "";
+    return `${t("alerts.acknowledged", { when: fmtDateTime(a.acknowledged_at) })}${by}`;
+  }
+  return t("alerts.since", { when: fmtDateTime(a.started_at) });
+}
+
+/**
+ * Draw ``items`` into ``list``. ``unitFor(alert)`` gives the axis's display unit; ``actions(alert)``
+ * may add buttons (HTML) per alert; ``onChange`` runs after an acknowledgement.
+ */
+export function renderAlerts(list, items, { withAxis = false, canAck = true, onChange, unitFor, actions } = {}) {
   if (!items.length) {
-    list.innerHTML = '<li class="muted">No alerts.</li>';
+    list.innerHTML = `<li class="muted">${esc(t("alerts.none"))}</li>`;
     return;
   }
-  list.innerHTML = items
+  const firing = items.filter((a) => a.status === "firing");
+  const bulk = canAck && firing.length > 1
+    ? `<li class="bulk"><label class="nowrap"><input type="checkbox" class="ack-all"> ${esc(t("alerts.select_all"))}</label>
+        <button type="button" class="secondary" data-ack-selected>${esc(t("alerts.ack_selected"))}</button></li>`
+    : "";
+  list.innerHTML = bulk + items
     .map((a) => {
-      const when = a.status === "resolved" ? `resolved ${fmtDateTime(a.resolved_at)}`
-        : a.status === "acknowledged" ? `acknowledged ${fmtDateTime(a.acknowledged_at)}`
-          : `since ${fmtDateTime(a.started_at)}`;
+      const text = alertText(a, unitFor ? unitFor(a) : undefined);
       const ack = a.status === "firing" && canAck
-        ? `<input type="text" class="ack-note" data-note-for="${a.id}" placeholder="note (optional)"
-             aria-label="Acknowledgement note for: ${esc(a.summary || a.rule)}" maxlength="2000">
+        ? `<span class="ack">${firing.length > 1 ? `<input type="checkbox" class="ack-pick" data-pick="${a.id}" aria-label="${esc(t("alerts.pick", { text }))}">` : ""}
+           <input type="text" class="ack-note" data-note-for="${a.id}" placeholder="${esc(t("alerts.note"))}"
+             aria-label="${esc(t("alerts.note_for", { text }))}" maxlength="2000">
            <button type="button" class="secondary" data-ack="${a.id}"
-             aria-label="Acknowledge alert: ${esc(a.summary || a.rule)}">Acknowledge</button>`
+             aria-label="${esc(t("alerts.ack_one", { text }))}">${esc(t("alerts.ack"))}</button></span>`
         : "";
-      return `<li data-alert-id="${a.id}" data-status="${esc(a.status)}">
+      const extra = actions ? actions(a) : "";
+      return `<li data-alert-id="${a.id}" data-status="${esc(a.status)}" data-rule="${esc(a.rule)}">
         ${severityChipHtml(a.severity)}
-        <span class="summary">${withAxis ? `<b>${esc(a.axis)}</b> · ` : ""}${esc(a.summary || a.rule)}
-          <span class="span">${esc(a.rule)} · ${esc(a.status)} ${esc(when)}</span></span>${ack}</li>`;
+        <span class="summary">${withAxis ? `<b>${esc(a.axis)}</b> · ` : ""}${esc(text)}
+          <span class="span">${esc(t(`rule.${a.rule}`) === `rule.${a.rule}` ? a.rule : t(`rule.${a.rule}`))} · ${esc(stateText(a))}</span>
+          ${a.ack_note ? `<span class="span note">“${esc(a.ack_note)}”</span>` : ""}</span>${ack}${extra}</li>`;
     })
     .join("");
+  const acknowledge = async (ids, button) => {
+    if (!apiKey()) {
+      askForKey(t("alerts.ack_needs_key"));
+      return;
+    }
+    button.disabled = true;
+    try {
+      for (const id of ids) {
+        const note = list.querySelector(`input[data-note-for="${id}"]`)?.value.trim();
+        await api(`/api/v1/alerts/${id}/ack`, { method: "POST", body: note ? { note } : {} });
+      }
+      onChange?.();
+    } catch (error) {
+      button.disabled = false;
+      button.insertAdjacentHTML("afterend", `<span class="form-msg error" role="alert">${esc(describeError(error))}</span>`);
+    }
+  };
   for (const button of list.querySelectorAll("button[data-ack]")) {
-    button.addEventListener("click", async () => {
-      if (!apiKey()) {
-        askForKey("Acknowledging an alert needs a key with maintain scope.");
-        return;
-      }
-      const note = list.querySelector(`input[data-note-for="${button.dataset.ack}"]`)?.value.trim();
-      button.disabled = true;
-      try {
-        await api(`/api/v1/alerts/${button.dataset.ack}/ack`, {
-          method: "POST",
-          body: note ? { note } : {},
-        });
-        onChange?.();
-      } catch (error) {
-        button.disabled = false;
-        button.insertAdjacentHTML("afterend", `<span class="form-msg error" role="alert">${esc(describeError(error))}</span>`);
-      }
-    });
+    button.addEventListener("click", () => acknowledge([button.dataset.ack], button));
   }
+  list.querySelector(".ack-all")?.addEventListener("change", (e) => {
+    for (const box of list.querySelectorAll(".ack-pick")) box.checked = e.target.checked;
+  });
+  const selected = list.querySelector("button[data-ack-selected]");
+  selected?.addEventListener("click", () => {
+    const ids = [...list.querySelectorAll(".ack-pick:checked")].map((b) => b.dataset.pick);
+    if (ids.length) acknowledge(ids, selected);
+  });
 }

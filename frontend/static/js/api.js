@@ -1,4 +1,5 @@
 // REST client: JSON in and out, Bearer key from sessionStorage, 401 asks for a key.
+import { t } from "./i18n.js";
 
 const KEY_STORAGE = "shimcast.apiKey";
 
@@ -68,8 +69,8 @@ export function features() {
 
 export function describeError(error) {
   if (!(error instanceof ApiError)) return String(error && error.message ? error.message : error);
-  if (error.status === 401) return "This needs an API key: sign in.";
-  if (error.status === 403) return `Your key lacks the scope for this: ${error.message}`;
+  if (error.status === 401) return t("error.401");
+  if (error.status === 403) return t("error.403", { detail: error.message });
   if (Array.isArray(error.detail)) {
     return error.detail.map((d) => `${(d.loc || []).slice(1).join(".")}: ${d.msg}`).join("; ");
   }

@@ -1,13 +1,15 @@
-// Axis page: main trend with forecast, friction, shim card, alerts, positioning, and the
-// adjustment and CSV upload forms.
+// Axis page: main trend with forecast (range presets, comparison overlays), friction, shim
+// card, alerts, jobs, positioning, and the adjustment and CSV upload forms.
 import { ApiError, api, apiKey, describeError, enc, features } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
 import { parseReadingsCsv, serverRowErrors } from "./csv.js";
 import {
-  chipHtml, dueHtml, esc, fmtAngle, fmtDate, fmtDateTime, fmtForce, fmtGrowthPerMonth, fmtMm,
-  fmtNumber, fmtRelative, fromUnit, timeZone, toUnit, unit, unitLabel, unitName, unitScale,
+  DAY_MS, angleUnit, chipHtml, dueReasonKey, esc, fmtDate, fmtDateTime, fmtForce, fmtMm,
+  fmtNumber, fmtRelative, num, staleChipHtml, timeZone,
 } from "./format.js";
-import { PLOT_CONFIG, afterPaint, bandXY, layout, plotlyReady } from "./plot.js";
+import { t } from "./i18n.js";
+import { bindMakeJob, bindPlanForm, jobActions, jobsAvailable, loadJobs, renderJobs } from "./jobs.js";
+import { PLOT_CONFIG, afterPaint, bandXY, dateRange, layout, plotlyReady } from "./plot.js";
 import { askForKey, initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
 const parts = location.pathname.split("/");
@@ -16,21 +18,66 @@ const axisName = decodeURIComponent(parts[4] || "");
 const base = `/api/v1/heads/${enc(serial)}/axes/${enc(axisName)}`;
 
 export const METHOD_STYLE = {
-  laser_interferometer: { symbol: "circle", color: "#1f5f8b", label: "laser interferometer" },
-  rotary_calibrator: { symbol: "square", color: "#4f9a94", label: "rotary calibrator" },
-  ballbar: { symbol: "diamond", color: "#7d6a9e", label: "ballbar" },
-  dial_indicator: { symbol: "triangle-up", color: "#b48a5a", label: "dial indicator" },
-  reversal_probe: { symbol: "x", color: "#5d6d7e", label: "reversal probe (control)" },
-  iso230_2: { symbol: "star", color: "#a0707a", label: "ISO 230-2 run" },
+  laser_interferometer: { symbol: "circle", color: "#1f5f8b" },
+  rotary_calibrator: { symbol: "square", color: "#4f9a94" },
+  ballbar: { symbol: "diamond", color: "#7d6a9e" },
+  dial_indicator: { symbol: "triangle-up", color: "#b48a5a" },
+  reversal_probe: { symbol: "x", color: "#5d6d7e" },
+  iso230_2: { symbol: "star", color: "#a0707a" },
+};
+const COMPARE_COLORS = ["#8a6d00", "#a0707a", "#3f7f5f"];
+const RANGES = { "3m": 91, "1y": 365, all: null };
+
+const state = {
+  axis: null, history: null, shim: null, positioning: null, alerts: [], alertsAvailable: false,
+  jobsAvailable: false, range: "all", compare: [], compareData: new Map(),
 };
 
-const state = { axis: null, history: null, shim: null, positioning: null, alertsAvailable: false };
+/** The display unit of this axis (µm at its pitch circle needs its r_p). */
+function U() {
+  return angleUnit(state.axis ? state.axis.wheel_pitch_radius_mm : null);
+}
 
 // ---------- main trend ----------
 
+function methodLabel(method) {
+  const key = `method.${method}`;
+  return t(key) === key ? method : t(key);
+}
+
+/** The x range of a preset: the last N days of readings up to the end of the forecast. */
+function presetRange(h, preset) {
+  const days = RANGES[preset];
+  if (!days) return null;
+  const fan = h.fan && h.fan.t.length ? Date.parse(h.fan.t[h.fan.t.length - 1]) : Date.now();
+  const due = h.forecast && h.forecast.due && h.forecast.due.p90 ? Date.parse(h.forecast.due.p90) : 0;
+  const end = Math.max(Date.now(), fan, due) + 7 * DAY_MS;
+  return [new Date(Date.now() - days * DAY_MS).toISOString(), new Date(end).toISOString()];
+}
+
+function compareTraces(unitNow) {
+  const traces = [];
+  state.compare.forEach((key, i) => {
+    const c = state.compareData.get(key);
+    if (!c) return;
+    // Each axis in its own unit (µm uses its own r_p); angles compare directly.
+    const k = angleUnit(c.axis.wheel_pitch_radius_mm, unitNow).scale;
+    const color = COMPARE_COLORS[i % COMPARE_COLORS.length];
+    const label = `${c.axis.serial} ${c.axis.name}`;
+    traces.push({ x: c.history.smoothed.t, y: c.history.smoothed.backlash_deg.map((v) => v * k),
+      type: "scatter", mode: "lines", name: t("trend.compare_estimate", { axis: label }), meta: `compare:${key}`,
+      line: { color, width: 2, dash: "longdash" }, legendgroup: key,
+      hovertemplate: `${esc(label)} %{x|%d %b %Y}: %{y:.4g}${U().label}<extra></extra>` });
+    traces.push({ x: c.history.readings.t, y: c.history.readings.backlash_deg.map((v) => v * k),
+      type: "scatter", mode: "markers", name: t("trend.compare_readings", { axis: label }), meta: `compare:${key}`,
+      marker: { color, size: 5, opacity: 0.6 }, legendgroup: key, hoverinfo: "skip", showlegend: false });
+  });
+  return traces;
+}
+
 function trendFigure(h) {
-  const k = unitScale();
-  const u = unitLabel();
+  const u = U();
+  const k = u.scale;
   const traces = [];
   const s = h.smoothed;
   if (s.t.length) {
@@ -39,40 +86,41 @@ function trendFigure(h) {
       s.backlash_deg.map((v, i) => (v - 2 * s.sigma_deg[i]) * k),
       s.backlash_deg.map((v, i) => (v + 2 * s.sigma_deg[i]) * k),
     );
-    traces.push({ ...band, type: "scatter", mode: "lines", fill: "toself", name: "±2σ band",
+    traces.push({ ...band, type: "scatter", mode: "lines", fill: "toself", name: t("trend.band"),
       fillcolor: "rgba(31,95,139,0.14)", line: { width: 0 }, hoverinfo: "skip", legendgroup: "est" });
     traces.push({ x: s.t, y: s.backlash_deg.map((v) => v * k), type: "scatter", mode: "lines",
-      name: "smoothed estimate", line: { color: "#1f5f8b", width: 2 }, legendgroup: "est",
+      name: t("trend.smoothed"), line: { color: "#1f5f8b", width: 2 }, legendgroup: "est",
       customdata: s.sigma_deg.map((v) => 2 * v * k),
-      hovertemplate: `%{x|%d %b %Y}<br>estimate %{y:.4g}${u} ± %{customdata:.2g}${u} (2σ)<extra></extra>` });
+      hovertemplate: `%{x|%d %b %Y}<br>${esc(t("trend.estimate"))} %{y:.4g}${u.label} ± %{customdata:.2g}${u.label} (2σ)<extra></extra>` });
   }
   const r = h.readings;
   const methods = [...new Set(r.method)];
   for (const method of methods) {
-    const style = METHOD_STYLE[method] || { symbol: "circle", color: "#5b6775", label: method };
+    const style = METHOD_STYLE[method] || { symbol: "circle", color: "#5b6775" };
+    const label = methodLabel(method);
     const idx = [];
     r.method.forEach((m, i) => m === method && idx.push(i));
     traces.push({
-      type: "scatter", mode: "markers", name: style.label, meta: method,
+      type: "scatter", mode: "markers", name: label, meta: method,
       x: idx.map((i) => r.t[i]),
       y: idx.map((i) => r.backlash_deg[i] * k),
       marker: {
         symbol: idx.map((i) => (r.outlier[i] ? `${style.symbol}-open` : style.symbol)),
         color: style.color, size: 7, line: { color: style.color, width: 1.2 },
       },
-      customdata: idx.map((i) => [r.outlier[i] ? " · outlier (not used)" : "",
-        r.temperature_c[i] === null ? "" : ` · ${r.temperature_c[i].toFixed(1)} °C`]),
-      hovertemplate: `${esc(style.label)}<br>%{x|%d %b %Y %H:%M}: %{y:.4g}${u}%{customdata[1]}%{customdata[0]}<extra></extra>`,
+      customdata: idx.map((i) => [r.outlier[i] ? ` · ${t("trend.outlier")}` : "",
+        r.temperature_c[i] === null ? "" : ` · ${num(r.temperature_c[i], 1)} °C`]),
+      hovertemplate: `${esc(label)}<br>%{x|%d %b %Y %H:%M}: %{y:.4g}${u.label}%{customdata[1]}%{customdata[0]}<extra></extra>`,
     });
   }
   const f = h.fan;
   if (f && f.t.length) {
     const band = bandXY(f.t, f.p10_deg.map((v) => v * k), f.p90_deg.map((v) => v * k));
-    traces.push({ ...band, type: "scatter", mode: "lines", fill: "toself", name: "forecast P10–P90",
+    traces.push({ ...band, type: "scatter", mode: "lines", fill: "toself", name: t("trend.fan"),
       fillcolor: "rgba(217,115,13,0.15)", line: { width: 0 }, hoverinfo: "skip", legendgroup: "fc" });
     traces.push({ x: f.t, y: f.p50_deg.map((v) => v * k), type: "scatter", mode: "lines",
-      name: "forecast P50", line: { color: "#d9730d", dash: "dash", width: 2 }, legendgroup: "fc",
-      hovertemplate: `%{x|%d %b %Y}: P50 %{y:.4g}${u}<extra></extra>` });
+      name: t("trend.p50"), line: { color: "#d9730d", dash: "dash", width: 2 }, legendgroup: "fc",
+      hovertemplate: `%{x|%d %b %Y}: P50 %{y:.4g}${u.label}<extra></extra>` });
   }
   const allT = [...r.t, ...(f ? f.t : [])];
   const due = h.forecast && h.forecast.due;
@@ -81,8 +129,8 @@ function trendFigure(h) {
   const tMax = allT.reduce((a, b) => (a > b ? a : b), allT[0]);
   if (tMin) {
     traces.push({ x: [tMin, tMax], y: [h.limit_deg * k, h.limit_deg * k], type: "scatter",
-      mode: "lines", name: "limit", line: { color: "#b3261e", width: 1.5 },
-      hovertemplate: `limit ${fmtAngle(h.limit_deg)}<extra></extra>` });
+      mode: "lines", name: t("trend.limit"), line: { color: "#b3261e", width: 1.5 },
+      hovertemplate: `${esc(t("trend.limit"))} ${esc(u.angle(h.limit_deg))}<extra></extra>` });
   }
   const shapes = [];
   const annotations = [];
@@ -93,8 +141,10 @@ function trendFigure(h) {
     }
     shapes.push({ type: "line", xref: "x", yref: "paper", x0: due.p50, x1: due.p50, y0: 0, y1: 1,
       line: { color: "#b3261e", width: 1.5, dash: "dot" } });
-    annotations.push({ x: due.p50, y: 1, xref: "x", yref: "paper", yanchor: "bottom", showarrow: false,
-      text: `due ${fmtDate(due.p50)}`, font: { color: "#b3261e", size: 11 } });
+    // Below the plot's top edge, clear of the toolbar that sits in the top margin.
+    annotations.push({ x: due.p50, y: 1, xref: "x", yref: "paper", yanchor: "top", xanchor: "right",
+      showarrow: false, bgcolor: "rgba(255,255,255,0.85)", text: esc(t("trend.due", { when: fmtDate(due.p50) })),
+      font: { color: "#b3261e", size: 11 } });
   }
   const adj = h.adjustments || [];
   for (const a of adj) {
@@ -103,29 +153,33 @@ function trendFigure(h) {
   }
   if (adj.length) {
     traces.push({
-      type: "scatter", mode: "markers", name: "shim adjustment",
+      type: "scatter", mode: "markers", name: t("trend.adjustment"),
       x: adj.map((a) => a.performed_at),
       y: adj.map(() => h.limit_deg * k * 1.04),
       marker: { symbol: "triangle-down", size: 9, color: "#2e7d4f" },
       customdata: adj.map((a) => [fmtMm(a.shim_change_mm, { signed: true }), a.technician || "",
-        a.backlash_before_deg === null ? "–" : fmtAngle(a.backlash_before_deg),
-        a.backlash_after_deg === null ? "–" : fmtAngle(a.backlash_after_deg)]),
-      hovertemplate: "adjustment %{x|%d %b %Y}<br>shim %{customdata[0]} · %{customdata[1]}<br>" +
-        "before %{customdata[2]} → after %{customdata[3]}<extra></extra>",
+        u.angle(a.backlash_before_deg), u.angle(a.backlash_after_deg)].map(esc)),
+      hovertemplate: `${esc(t("trend.adjustment"))} %{x|%d %b %Y}<br>shim %{customdata[0]} · %{customdata[1]}<br>` +
+        `${esc(t("trend.before_after"))} %{customdata[2]} → %{customdata[3]}<extra></extra>`,
     });
   }
-  for (const t of h.steps || []) {
-    shapes.push({ type: "line", xref: "x", yref: "paper", x0: t, x1: t, y0: 0, y1: 1,
+  for (const step of h.steps || []) {
+    shapes.push({ type: "line", xref: "x", yref: "paper", x0: step, x1: step, y0: 0, y1: 1,
       line: { color: "#7d6a9e", width: 1, dash: "dashdot" } });
   }
+  traces.push(...compareTraces(u.unit));
+  const range = presetRange(h, state.range);
   return {
     traces,
     layout: layout({
-      margin: { l: 64, r: 16, t: 22, b: 40 },
-      yaxis: { title: { text: `backlash (${unitName()})` }, rangemode: "tozero" },
-      xaxis: { type: "date" },
+      // The toolbar lives in the top margin; the legend sits below the plot.
+      margin: { l: 64, r: 16, t: 34, b: 40 },
+      yaxis: { title: { text: t("trend.y", { unit: u.name }) }, rangemode: "tozero" },
+      xaxis: range ? { type: "date", range, autorange: false } : { type: "date", autorange: true },
       legend: { orientation: "h", y: -0.12, x: 0 },
       shapes, annotations, hovermode: "closest",
+      // Keep the viewer's zoom when the figure is redrawn (unit switch, new readings).
+      uirevision: `${state.range}`,
     }),
   };
 }
@@ -136,12 +190,67 @@ async function drawTrend() {
   const { traces, layout: lay } = trendFigure(h);
   await Plotly.react("trend", traces, lay, PLOT_CONFIG);
   const fc = h.forecast;
-  const bits = [`${h.readings.t.length} readings${h.decimated ? " (thinned for display)" : ""}`];
-  if (fc && fc.due_reason) bits.push(fc.due_reason);
-  if (fc && fc.thermal_deg_per_k) bits.push(`thermal sensitivity ${(fc.thermal_deg_per_k * 3600).toFixed(3)}″/K`);
-  if ((h.steps || []).length) bits.push(`${h.steps.length} step change(s) detected (purple dash-dot)`);
-  bits.push("hollow markers: outliers the filter rejected; green: shim adjustments");
+  const u = U();
+  const bits = [t("trend.n_readings", { n: h.readings.t.length }) + (h.decimated ? ` ${t("trend.thinned")}` : "")];
+  if (fc && !(fc.due && fc.due.p50) && state.axis.status !== "overdue") bits.push(t(dueReasonKey(fc.due_reason)));
+  if (fc && fc.thermal_deg_per_k) bits.push(t("trend.thermal", { value: `${num(fc.thermal_deg_per_k * u.scale, 3)}${u.label}` }));
+  if ((h.steps || []).length) bits.push(t("trend.steps", { n: h.steps.length }));
+  bits.push(t("trend.legend_note"));
   document.getElementById("trend-note").textContent = bits.join(" · ");
+  for (const b of document.querySelectorAll("[data-range]")) {
+    b.setAttribute("aria-pressed", String(b.dataset.range === state.range));
+  }
+}
+
+function bindRange() {
+  for (const b of document.querySelectorAll("[data-range]")) {
+    b.addEventListener("click", () => {
+      state.range = b.dataset.range;
+      drawTrend();
+    });
+  }
+}
+
+// ---------- comparison ----------
+
+async function loadCompareOptions() {
+  const select = document.getElementById("compare");
+  const options = [];
+  const other = (state.head?.axes || []).filter((a) => a.name !== axisName);
+  for (const a of other) options.push([`${serial}/${a.name}`, t("compare.same_head", { axis: a.name })]);
+  try {
+    const page = await api("/api/v1/heads?limit=200");
+    for (const h of page.items) {
+      if (h.serial === serial || !h.axes.some((a) => a.name === axisName)) continue;
+      options.push([`${h.serial}/${axisName}`, t("compare.other_head", { serial: h.serial, axis: axisName })]);
+    }
+  } catch {
+    // The same head's other axis is still offered.
+  }
+  select.innerHTML = `<option value="">${esc(t("compare.none"))}</option>` +
+    options.map(([v, label]) => `<option value="${esc(v)}">${esc(label)}</option>`).join("");
+  select.addEventListener("change", async () => {
+    const key = select.value;
+    const msg = document.getElementById("compare-msg");
+    if (!key) {
+      state.compare = [];
+      drawTrend();
+      return;
+    }
+    const [otherSerial, otherAxis] = key.split("/");
+    const b = `/api/v1/heads/${enc(otherSerial)}/axes/${enc(otherAxis)}`;
+    try {
+      if (!state.compareData.has(key)) {
+        const [axis, history] = await Promise.all([api(b), api(`${b}/history?max_points=1500`)]);
+        state.compareData.set(key, { axis, history });
+      }
+      state.compare = [key];
+      msg.textContent = "";
+      await drawTrend();
+    } catch (error) {
+      msg.textContent = describeError(error);
+    }
+  });
 }
 
 // ---------- friction ----------
@@ -157,11 +266,10 @@ async function drawFriction() {
       return;
     }
     await Plotly.react("friction", [{ x: series.t, y: series.current_a, type: "scattergl", mode: "lines",
-      name: "motor current", line: { color: "#5d6d7e", width: 1 } }],
-    layout({ yaxis: { title: { text: "current (A)" } }, showlegend: false }), PLOT_CONFIG);
+      name: t("friction.current"), line: { color: "#5d6d7e", width: 1 } }],
+    layout({ yaxis: { title: { text: t("friction.y") } }, xaxis: dateRange(series.t), showlegend: false }), PLOT_CONFIG);
     document.getElementById("friction-note").textContent =
-      `${series.total.toLocaleString()} samples${series.decimated ? " (thinned for display)" : ""}; ` +
-      "too few constant-velocity moves for a daily friction feature yet.";
+      `${t("friction.samples", { n: num(series.total, 0) })}${series.decimated ? ` ${t("trend.thinned")}` : ""}; ${t("friction.too_few")}`;
     return;
   }
   const lower = fr.level_a.map((v, i) => v - 2 * fr.sigma_a[i]);
@@ -169,61 +277,69 @@ async function drawFriction() {
   await Plotly.react("friction", [
     { ...bandXY(fr.t, lower, upper), type: "scatter", mode: "lines", fill: "toself",
       fillcolor: "rgba(93,109,126,0.15)", line: { width: 0 }, hoverinfo: "skip", name: "±2σ" },
-    { x: fr.t, y: fr.friction_current_a, type: "scatter", mode: "markers", name: "daily friction current",
+    { x: fr.t, y: fr.friction_current_a, type: "scatter", mode: "markers", name: t("friction.daily"),
       marker: { size: 4, color: "#5d6d7e" }, hovertemplate: "%{x|%d %b %Y}: %{y:.3f} A<extra></extra>" },
-    { x: fr.t, y: fr.level_a, type: "scatter", mode: "lines", name: "level",
-      line: { color: "#1f5f8b", width: 2 }, hovertemplate: "%{x|%d %b %Y}: level %{y:.3f} A<extra></extra>" },
-  ], layout({ yaxis: { title: { text: "current (A)" } }, margin: { b: 30 } }), PLOT_CONFIG);
+    { x: fr.t, y: fr.level_a, type: "scatter", mode: "lines", name: t("friction.level"),
+      line: { color: "#1f5f8b", width: 2 }, hovertemplate: "%{x|%d %b %Y}: %{y:.3f} A<extra></extra>" },
+  ], layout({ yaxis: { title: { text: t("friction.y") } }, xaxis: dateRange(fr.t), margin: { b: 30 } }), PLOT_CONFIG);
   const last = fr.level_a.length - 1;
   document.getElementById("friction-note").textContent =
-    `Motor current needed to move at constant velocity, per day (${fr.t.length} days); ` +
-    `level now ${fmtNumber(fr.level_a[last], 3, " A")}. A rising level with falling backlash means over-preload.`;
+    t("friction.note", { n: fr.t.length, level: fmtNumber(fr.level_a[last], 3, " A") });
 }
 
 // ---------- shim card ----------
+
+/** Shim change with the adjustments' sign (new − old; negative = thinner). */
+function shimChangeMm(s) {
+  return Number.isFinite(s.shim_change_mm) ? s.shim_change_mm : s.shim_new_mm - s.shim_now_mm;
+}
 
 function renderShim() {
   const s = state.shim;
   const el = document.getElementById("shim-body");
   if (!s) {
-    el.innerHTML = '<p class="muted">No recommendation available.</p>';
+    el.innerHTML = `<p class="muted">${esc(t("shim.none"))}</p>`;
     return;
   }
-  const change = s.shim_new_mm - s.shim_now_mm;
+  const u = U();
+  const change = shimChangeMm(s);
   const learned = s.learned_mm_per_deg !== null && s.learned_mm_per_deg !== undefined;
   const sensitivity = learned
-    ? `${fmtNumber(s.learned_mm_per_deg, 3)} ± ${fmtNumber(s.learned_sigma_mm_per_deg, 3)} mm/° learned from ${s.learned_n} adjustments (${esc(s.sensitivity_source)}); model ${fmtNumber(s.model_mm_per_deg, 3)} mm/°`
-    : `${fmtNumber(s.model_mm_per_deg, 3)} mm/° from the ${esc(s.model)} model (${esc(s.sensitivity_source)})`;
+    ? t("shim.learned", { value: fmtNumber(s.learned_mm_per_deg, 3), sigma: fmtNumber(s.learned_sigma_mm_per_deg, 3), n: s.learned_n, source: s.sensitivity_source, model: fmtNumber(s.model_mm_per_deg, 3) })
+    : t("shim.model", { value: fmtNumber(s.model_mm_per_deg, 3), model: s.model, source: s.sensitivity_source });
+  const defaults = (state.axis?.drive.default_fields || []).filter((f) => f === "shim_thickness_mm" || f === "wheel_pitch_radius_mm");
+  const warnings = defaults.map((f) => `<li data-default-warning="${f}">${esc(t(`shim.warn.${f}`))}</li>`).join("");
   el.classList.remove("muted");
   el.innerHTML = `
-    <p class="headline" data-testid="shim-headline">${s.remove_deg > 0
-      ? `Remove ${fmtAngle(s.remove_deg)}: shim ${fmtMm(s.shim_now_mm)} → ${fmtMm(s.shim_new_mm)}`
-      : "No shim change needed"}</p>
+    ${warnings ? `<ul class="warnings" role="note">${warnings}</ul>` : ""}
+    <p class="headline" data-testid="shim-headline">${esc(s.remove_deg > 0
+      ? t("shim.headline", { remove: u.angle(s.remove_deg), now: fmtMm(s.shim_now_mm), next: fmtMm(s.shim_new_mm) })
+      : t("shim.no_change"))}</p>
     <dl class="kv">
-      <dt>Backlash now</dt><dd>${fmtAngle(s.backlash_deg)} ± ${fmtAngle(2 * s.backlash_sigma_deg)} (2σ)</dd>
-      <dt>At the pitch circle</dt><dd>${fmtMm(s.backlash_linear_mm, { digits: 4 })}
-        <span class="span">δ = β·r<sub>p</sub></span></dd>
-      <dt>Target residual</dt><dd>${fmtAngle(s.target_residual_deg)}</dd>
-      <dt>Backlash to remove</dt><dd>${fmtAngle(s.remove_deg)}
-        <span class="span">conservative ${fmtAngle(s.remove_conservative_deg)}</span></dd>
-      <dt>Δx (axial shift)</dt><dd>${fmtMm(s.shim_delta_mm, { digits: 4 })}
-        <span class="span">conservative ${fmtMm(s.shim_delta_conservative_mm, { digits: 4 })}</span></dd>
-      <dt>Shim now → new</dt><dd><b>${fmtMm(s.shim_now_mm)} → ${fmtMm(s.shim_new_mm)}</b>
-        <span class="span">(${fmtMm(change, { signed: true })}; conservative ${fmtMm(s.shim_new_conservative_mm)})</span></dd>
-      <dt>Shim step</dt><dd>${fmtMm(s.step_mm)}</dd>
-      <dt>Sensitivity</dt><dd>${sensitivity}</dd>
-      <dt>Lead angle</dt><dd>${fmtNumber(s.lead_angle_deg, 3, "°")}</dd>
-      <dt>Forces at rated torque</dt><dd>F<sub>t</sub> ${fmtForce(s.tangential_force_n)} ·
+      <dt>${esc(t("shim.backlash_now"))}</dt><dd>${esc(u.angle(s.backlash_deg))} ± ${esc(u.angle(2 * s.backlash_sigma_deg))} (2σ)</dd>
+      <dt>${esc(t("shim.pitch_circle"))}</dt><dd>${fmtMm(s.backlash_linear_mm, { digits: 4 })}
+        <span class="span">δ = β·r<sub>p</sub>, r<sub>p</sub> = ${fmtMm(state.axis?.wheel_pitch_radius_mm, { digits: 2 })}</span></dd>
+      <dt>${esc(t("shim.target"))}</dt><dd>${esc(u.angle(s.target_residual_deg))}</dd>
+      <dt>${esc(t("shim.remove"))}</dt><dd>${esc(u.angle(s.remove_deg))}
+        <span class="span">${esc(t("shim.conservative", { value: u.angle(s.remove_conservative_deg) }))}</span></dd>
+      <dt>${esc(t("shim.delta"))}</dt><dd>${fmtMm(s.shim_delta_mm, { digits: 4 })}
+        <span class="span">${esc(t("shim.conservative", { value: fmtMm(s.shim_delta_conservative_mm, { digits: 4 }) }))}</span></dd>
+      <dt>${esc(t("shim.now_new"))}</dt><dd><b>${fmtMm(s.shim_now_mm)} → ${fmtMm(s.shim_new_mm)}</b>
+        <span class="span">(${fmtMm(change, { signed: true })}; ${esc(t("shim.conservative", { value: fmtMm(s.shim_new_conservative_mm) }))})</span></dd>
+      <dt>${esc(t("shim.step"))}</dt><dd>${fmtMm(s.step_mm)}</dd>
+      <dt>${esc(t("shim.sensitivity"))}</dt><dd>${esc(sensitivity)}</dd>
+      <dt>${esc(t("drive.lead_angle_deg"))}</dt><dd>${fmtNumber(s.lead_angle_deg, 3, "°")}</dd>
+      <dt>${esc(t("shim.forces"))}</dt><dd>F<sub>t</sub> ${fmtForce(s.tangential_force_n)} ·
         F<sub>a</sub> ${fmtForce(s.axial_force_n)}</dd>
-      <dt>Clamping check</dt><dd>${s.clamping_ok ? '<span class="ok-text">✓ OK</span>' : '<span class="bad-text">✗ insufficient</span>'}
-        <span class="span">needs ${fmtForce(s.clamping_force_required_n)} of ${fmtForce(s.clamping_force_capacity_n)}</span></dd>
-      ${s.operating_temperature_c !== null && s.operating_temperature_c !== undefined ? `<dt>Operating temperature</dt><dd>${fmtNumber(s.operating_temperature_c, 1, " °C")}</dd>` : ""}
+      <dt>${esc(t("shim.clamping"))}</dt><dd>${s.clamping_ok ? `<span class="ok-text">✓ ${esc(t("shim.ok"))}</span>` : `<span class="bad-text">✗ ${esc(t("shim.insufficient"))}</span>`}
+        <span class="span">${esc(t("shim.needs", { need: fmtForce(s.clamping_force_required_n), have: fmtForce(s.clamping_force_capacity_n) }))}</span></dd>
+      ${s.operating_temperature_c !== null && s.operating_temperature_c !== undefined ? `<dt>${esc(t("shim.temperature"))}</dt><dd>${fmtNumber(s.operating_temperature_c, 1, " °C")}</dd>` : ""}
     </dl>
     ${s.notes.length ? `<ul class="notes">${s.notes.map((n) => `<li>${esc(n)}</li>`).join("")}</ul>` : ""}
-    ${s.remove_deg > 0 ? '<p><button type="button" class="secondary" id="shim-use">Use in the adjustment form</button></p>' : ""}`;
+    ${s.remove_deg > 0 ? `<p><button type="button" class="secondary" id="shim-use">${esc(t("shim.use"))}</button></p>` : ""}`;
   document.getElementById("shim-use")?.addEventListener("click", () => {
     document.getElementById("adj-shim").value = change.toFixed(3);
-    document.getElementById("adj-before").value = toUnit(s.backlash_deg).toPrecision(4);
+    document.getElementById("adj-before").value = U().value(s.backlash_deg);
     document.getElementById("adj-at").focus();
     document.getElementById("adj-form").scrollIntoView({ block: "center" });
   });
@@ -233,23 +349,48 @@ function renderShim() {
 
 function renderHeader() {
   const a = state.axis;
-  document.getElementById("axis-title").innerHTML = `${esc(serial)} · axis ${esc(axisName)} ${chipHtml(a.status)}`;
+  const u = U();
+  document.getElementById("axis-title").innerHTML =
+    `${esc(t("axis.title", { serial, axis: axisName }))} ${chipHtml(a.status)}${a.stale ? ` ${staleChipHtml(a.last_measured_at)}` : ""}`;
+  let due;
+  if (a.status === "overdue") due = `<span class="bad-text">${esc(t("axis.adjust_now"))}</span>`;
+  else if (a.due_p50) {
+    due = esc(t("axis.next", { when: fmtDate(a.due_p50), rel: fmtRelative(a.due_p50) }));
+    due += a.due_p10 && a.due_p90 ? esc(t("axis.band", { p10: fmtDate(a.due_p10), p90: fmtDate(a.due_p90) }))
+      : ` <span class="why" data-why="why.no_band">(${esc(t("why.no_band"))})</span>`;
+  } else due = `<span class="why" data-why="${dueReasonKey(a.due_reason)}">${esc(t("axis.no_due", { why: t(dueReasonKey(a.due_reason)) }))}</span>`;
   document.getElementById("axis-sub").innerHTML = [
-    `backlash <b>${fmtAngle(a.backlash_deg)}</b> of limit ${fmtAngle(a.limit_deg)}`,
-    `growth ${fmtGrowthPerMonth(a.growth_deg_per_day)}`,
-    a.status === "overdue" ? '<span class="bad-text">adjust now</span>'
-      : a.due_p50 ? `next adjustment ${fmtDate(a.due_p50)} (${fmtRelative(a.due_p50)}; P10–P90 ${fmtDate(a.due_p10)} – ${a.due_p90 ? fmtDate(a.due_p90) : "beyond the horizon"})`
-        : "no due date yet",
-    `last reading ${fmtDateTime(a.last_measured_at)}`,
-  ].join(" · ");
-  for (const el of document.querySelectorAll(".unit-name")) el.textContent = unitName();
+    a.backlash_deg === null ? esc(t("axis.no_backlash", { limit: u.angle(a.limit_deg) }))
+      : t("axis.backlash", { value: `<b>${esc(u.angle(a.backlash_deg))}</b>`, limit: esc(u.angle(a.limit_deg)) }),
+    a.growth_deg_per_day === null ? "" : esc(t("axis.growth", { value: u.growth(a.growth_deg_per_day) })),
+    due,
+    esc(t("axis.last", { when: fmtDateTime(a.last_measured_at) })),
+  ].filter(Boolean).join(" · ");
+  for (const el of document.querySelectorAll(".unit-name")) el.textContent = u.name;
 }
 
-// ---------- alerts ----------
+// ---------- alerts and jobs ----------
 
 async function refreshAlerts() {
   await refreshAlertList(document.getElementById("alerts"), state.alertsAvailable,
-    { serial, axis: axisName }, { onChange: refreshAlerts });
+    { serial, axis: axisName }, { onChange: refreshAfterWrite, unitFor: U, actions: jobActions,
+      onItems: (items) => { state.alerts = items; } });
+}
+
+async function refreshJobs() {
+  document.getElementById("jobs-section").classList.toggle("hidden", !state.jobsAvailable);
+  if (!state.jobsAvailable) return;
+  const body = document.getElementById("jobs");
+  try {
+    const page = await loadJobs({ serial, axis: axisName, status: "open" });
+    renderJobs(body, page.items, { unitFor: U, onChange: refreshAfterWrite });
+  } catch (error) {
+    body.innerHTML = `<p class="muted">${esc(describeError(error))}</p>`;
+  }
+}
+
+async function refreshAfterWrite() {
+  await Promise.all([refreshAlerts(), refreshJobs(), reloadEstimates()]);
 }
 
 // ---------- positioning ----------
@@ -264,7 +405,8 @@ async function drawPositioning() {
   section.classList.remove("hidden");
   const Plotly = await plotlyReady();
   const run = page.items[0];
-  const k = unitScale();
+  const u = U();
+  const k = u.scale;
   const pt = [...run.per_target].sort((a, b) => a.target_deg - b.target_deg);
   const x = pt.map((p) => p.target_deg);
   const up = pt.map((p) => p.mean_up_deg * k);
@@ -274,30 +416,31 @@ async function drawPositioning() {
   await Plotly.react("pos-chart", [
     { ...upBand, type: "scatter", mode: "lines", fill: "toself", fillcolor: "rgba(31,95,139,0.13)",
       line: { width: 0 }, hoverinfo: "skip", name: "↑ ±2s", legendgroup: "up" },
-    { x, y: up, type: "scatter", mode: "lines+markers", name: "mean ↑ (positive approach)",
+    { x, y: up, type: "scatter", mode: "lines+markers", name: t("pos.up"),
       line: { color: "#1f5f8b" }, marker: { symbol: "triangle-up", size: 7 }, legendgroup: "up" },
     { ...downBand, type: "scatter", mode: "lines", fill: "toself", fillcolor: "rgba(217,115,13,0.13)",
       line: { width: 0 }, hoverinfo: "skip", name: "↓ ±2s", legendgroup: "down" },
-    { x, y: down, type: "scatter", mode: "lines+markers", name: "mean ↓ (negative approach)",
+    { x, y: down, type: "scatter", mode: "lines+markers", name: t("pos.down"),
       line: { color: "#d9730d" }, marker: { symbol: "triangle-down", size: 7 }, legendgroup: "down" },
   ], layout({
-    xaxis: { title: { text: "target position (°)" } },
-    yaxis: { title: { text: `deviation (${unitName()})` }, zeroline: true, zerolinecolor: "#b8c1cc" },
-    legend: { orientation: "h", y: 1.02, yanchor: "bottom", x: 0 }, margin: { t: 36, b: 44 },
+    xaxis: { title: { text: t("pos.x") } },
+    yaxis: { title: { text: t("pos.y", { unit: u.name }) }, zeroline: true, zerolinecolor: "#b8c1cc" },
+    legend: { orientation: "h", y: -0.3, x: 0 }, margin: { t: 30, b: 70 },
   }), PLOT_CONFIG);
   const fig = run.figures;
   const rows = [
-    ["A", "Accuracy", fig.accuracy_deg], ["B", "Reversal value", fig.reversal_value_deg],
-    ["B̄", "Mean reversal value", fig.mean_reversal_value_deg], ["R", "Repeatability", fig.repeatability_deg],
-    ["E", "Systematic deviation", fig.systematic_deviation_deg], ["M", "Mean bidirectional range", fig.mean_bidirectional_range_deg],
+    ["A", "pos.A", fig.accuracy_deg], ["B", "pos.B", fig.reversal_value_deg],
+    ["B̄", "pos.Bbar", fig.mean_reversal_value_deg], ["R", "pos.R", fig.repeatability_deg],
+    ["E", "pos.E", fig.systematic_deviation_deg], ["M", "pos.M", fig.mean_bidirectional_range_deg],
   ];
+  const temp = run.temperature_c !== null ? t("pos.at_temp", { temp: fmtNumber(run.temperature_c, 1, " °C") }) : "";
   document.getElementById("pos-figures").innerHTML =
-    `<caption class="sub" style="text-align:left">Run of ${fmtDateTime(run.measured_at)}${run.temperature_c !== null ? ` at ${fmtNumber(run.temperature_c, 1, " °C")}` : ""}</caption>` +
-    '<thead><tr><th scope="col">Figure</th><th scope="col">ISO 230-2</th><th scope="col" class="num">Value</th></tr></thead><tbody>' +
-    rows.map(([sym, name, v]) => `<tr><th scope="row">${sym}</th><td>${name}</td><td class="num" data-figure="${sym}">${fmtAngle(v)}</td></tr>`).join("") +
+    `<caption class="sub" style="text-align:left">${esc(t("pos.run_of", { when: fmtDateTime(run.measured_at) }))}${esc(temp)}</caption>` +
+    `<thead><tr><th scope="col">${esc(t("pos.figure"))}</th><th scope="col">ISO 230-2</th><th scope="col" class="num">${esc(t("pos.value"))}</th></tr></thead><tbody>` +
+    rows.map(([sym, key, v]) => `<tr><th scope="row">${sym}</th><td>${esc(t(key))}</td><td class="num" data-figure="${sym}">${esc(u.angle(v))}</td></tr>`).join("") +
     "</tbody>";
   document.getElementById("pos-sub").textContent =
-    `${page.total} run(s); latest ${fmtDate(run.measured_at)} with ${run.targets_deg.length} targets.`;
+    t("pos.sub", { n: page.total, when: fmtDate(run.measured_at), targets: run.targets_deg.length });
   const past = [...page.items].reverse();
   const trendEl = document.getElementById("pos-trend");
   if (past.length < 2) {
@@ -307,10 +450,10 @@ async function drawPositioning() {
   trendEl.classList.remove("hidden");
   await Plotly.react(trendEl, [
     { x: past.map((r) => r.measured_at), y: past.map((r) => r.figures.reversal_value_deg * k),
-      type: "scatter", mode: "lines+markers", name: "B reversal", line: { color: "#d9730d" } },
+      type: "scatter", mode: "lines+markers", name: t("pos.B_trend"), line: { color: "#d9730d" } },
     { x: past.map((r) => r.measured_at), y: past.map((r) => r.figures.accuracy_deg * k),
-      type: "scatter", mode: "lines+markers", name: "A accuracy", line: { color: "#1f5f8b" } },
-  ], layout({ yaxis: { title: { text: unitName() }, rangemode: "tozero" }, margin: { t: 10, b: 30 },
+      type: "scatter", mode: "lines+markers", name: t("pos.A_trend"), line: { color: "#1f5f8b" } },
+  ], layout({ yaxis: { title: { text: u.name }, rangemode: "tozero" }, margin: { t: 10, b: 30 },
     legend: { orientation: "h", y: -0.25 } }), { ...PLOT_CONFIG, displayModeBar: false });
 }
 
@@ -331,7 +474,7 @@ function optionalAngle(id) {
   const raw = document.getElementById(id).value.trim();
   if (!raw) return undefined;
   const v = Number(raw);
-  return Number.isFinite(v) ? fromUnit(v) : NaN;
+  return Number.isFinite(v) ? U().fromUnit(v) : NaN;
 }
 
 function bindAdjustmentForm() {
@@ -344,18 +487,18 @@ function bindAdjustmentForm() {
     const before = optionalAngle("adj-before");
     const after = optionalAngle("adj-after");
     const problems = [];
-    if (!at || Number.isNaN(new Date(at).getTime())) problems.push("give the time of the adjustment");
-    if (document.getElementById("adj-shim").value.trim() === "" || !Number.isFinite(shim) || Math.abs(shim) > 5) problems.push("shim change must be a number of mm within ±5");
-    for (const [name, v] of [["before", before], ["after", after]]) {
-      if (v !== undefined && (!Number.isFinite(v) || v < 0 || v >= 1)) problems.push(`backlash ${name} must be ≥ 0 and below 1°`);
+    if (!at || Number.isNaN(new Date(at).getTime())) problems.push(t("adj.bad_time"));
+    if (document.getElementById("adj-shim").value.trim() === "" || !Number.isFinite(shim) || Math.abs(shim) > 5) problems.push(t("adj.bad_shim"));
+    for (const [name, v] of [["adj.before_word", before], ["adj.after_word", after]]) {
+      if (v !== undefined && (!Number.isFinite(v) || v < 0 || v >= 1)) problems.push(t("adj.bad_backlash", { which: t(name) }));
     }
     if (problems.length) {
-      setMsg("adj-msg", `Not recorded: ${problems.join("; ")}.`, "error");
+      setMsg("adj-msg", t("adj.not_recorded", { why: problems.join("; ") }), "error");
       return;
     }
     if (!apiKey()) {
-      askForKey("Recording an adjustment needs a key with maintain scope.");
-      setMsg("adj-msg", "Sign in with a maintain key, then record again.", "error");
+      askForKey(t("adj.needs_key"));
+      setMsg("adj-msg", t("adj.sign_in"), "error");
       return;
     }
     const body = { performed_at: new Date(at).toISOString(), shim_change_mm: shim };
@@ -367,12 +510,12 @@ function bindAdjustmentForm() {
     if (note) body.note = note;
     try {
       await api(`${base}/adjustments`, { method: "POST", body });
-      setMsg("adj-msg", `Recorded: shim ${fmtMm(shim, { signed: true })} at ${fmtDateTime(body.performed_at)}.`, "success");
+      setMsg("adj-msg", t("adj.recorded", { shim: fmtMm(shim, { signed: true }), when: fmtDateTime(body.performed_at) }), "success");
       form.reset();
       document.getElementById("adj-at").value = localInputValue(new Date());
       await reloadEstimates();
     } catch (error) {
-      setMsg("adj-msg", `Not recorded: ${describeError(error)}`, "error");
+      setMsg("adj-msg", t("adj.not_recorded", { why: describeError(error) }), "error");
     }
   });
 }
@@ -397,23 +540,24 @@ function renderPreview(serverErrors = new Map()) {
   }
   const bad = p.rows.filter((r) => r.errors.length || serverErrors.has(r));
   wrap.classList.remove("hidden");
-  table.innerHTML = `<thead><tr><th scope="col">Line</th><th scope="col">Time (${esc(timeZone)})</th>
-      <th scope="col" class="num">Backlash (${unitName()})</th><th scope="col" class="num">Temp. °C</th>
-      <th scope="col">Check</th></tr></thead><tbody>` +
+  const u = U();
+  table.innerHTML = `<thead><tr><th scope="col">${esc(t("csv.line"))}</th><th scope="col">${esc(t("csv.time", { zone: timeZone }))}</th>
+      <th scope="col" class="num">${esc(t("csv.backlash", { unit: u.name }))}</th><th scope="col" class="num">${esc(t("csv.temp"))}</th>
+      <th scope="col">${esc(t("csv.check"))}</th></tr></thead><tbody>` +
     p.rows.map((r) => {
       const errors = [...r.errors, ...(serverErrors.get(r) || [])];
       return `<tr class="${errors.length ? "bad" : ""}" data-line="${r.line}">
         <td>${r.line}</td><td>${r.measured_at ? fmtDateTime(r.measured_at) : esc(r.cells[p.columns.time] ?? "")}</td>
-        <td class="num">${r.backlash_deg === null ? esc(r.cells[p.columns.value] ?? "") : fmtAngle(r.backlash_deg)}</td>
-        <td class="num">${r.temperature_c === null ? "" : r.temperature_c.toFixed(1)}</td>
+        <td class="num">${r.backlash_deg === null ? esc(r.cells[p.columns.value] ?? "") : esc(u.angle(r.backlash_deg))}</td>
+        <td class="num">${r.temperature_c === null ? "" : num(r.temperature_c, 1)}</td>
         <td class="${errors.length ? "err" : ""}">${errors.length ? errors.map((e) => `${esc(e.field)}: ${esc(e.msg)}`).join("; ") : "✓"}</td></tr>`;
     }).join("") + "</tbody>";
   button.disabled = bad.length > 0 || !p.rows.length;
-  const sepName = { ";": "semicolon", ",": "comma", "\t": "tab" }[p.separator];
-  const summary = `${csv.fileName}: ${p.rows.length} rows, ${sepName}-separated, ${p.unitNote}; times without a zone read as ${timeZone}.`;
+  const sepName = t({ ";": "csv.sep.semicolon", ",": "csv.sep.comma", "\t": "csv.sep.tab" }[p.separator]);
+  const summary = t("csv.summary", { file: csv.fileName, n: p.rows.length, sep: sepName, units: p.unitNote, zone: timeZone });
   setMsg("csv-msg", bad.length
-    ? `${summary} ${bad.length} row(s) with errors (line ${bad.slice(0, 8).map((r) => r.line).join(", ")}${bad.length > 8 ? ", …" : ""}): fix the file; nothing is stored until every row is valid.`
-    : `${summary} All rows valid.`, bad.length ? "error" : "");
+    ? `${summary} ${t("csv.bad_rows", { n: bad.length, lines: bad.slice(0, 8).map((r) => r.line).join(", ") + (bad.length > 8 ? ", …" : "") })}`
+    : `${summary} ${t("csv.all_valid")}`, bad.length ? "error" : "");
 }
 
 function bindCsvForm() {
@@ -436,8 +580,8 @@ function bindCsvForm() {
     const p = csv.parsed;
     if (!p || p.problems.length || p.rows.some((r) => r.errors.length)) return;
     if (!apiKey()) {
-      askForKey("Storing readings needs a key with ingest scope.");
-      setMsg("csv-msg", "Sign in with an ingest key, then store again.", "error");
+      askForKey(t("csv.needs_key"));
+      setMsg("csv-msg", t("csv.sign_in"), "error");
       return;
     }
     const method = document.getElementById("csv-method").value;
@@ -452,7 +596,7 @@ function bindCsvForm() {
     button.disabled = true;
     try {
       const result = await api(`${base}/backlash`, { method: "POST", body: { measurements } });
-      setMsg("csv-msg", `Stored ${result.accepted} reading(s)${result.duplicates ? `; ${result.duplicates} were already stored` : ""}.`, "success");
+      setMsg("csv-msg", t("csv.stored", { n: result.accepted }) + (result.duplicates ? ` ${t("csv.duplicates", { n: result.duplicates })}` : ""), "success");
       csv.parsed = null;
       fileInput.value = "";
       document.getElementById("csv-preview-wrap").classList.add("hidden");
@@ -461,10 +605,10 @@ function bindCsvForm() {
       if (error instanceof ApiError && error.status === 422) {
         const { byRow, general } = serverRowErrors(error.detail, rows);
         renderPreview(byRow);
-        setMsg("csv-msg", `The server rejected the file; nothing was stored. ${[...byRow.keys()].map((r) => `Line ${r.line}: ${byRow.get(r).map((e) => e.msg).join("; ")}`).concat(general).join(" · ")}`, "error");
+        setMsg("csv-msg", `${t("csv.rejected")} ${[...byRow.keys()].map((r) => `${t("csv.line")} ${r.line}: ${byRow.get(r).map((e) => e.msg).join("; ")}`).concat(general).join(" · ")}`, "error");
       } else {
         button.disabled = false;
-        setMsg("csv-msg", `Not stored: ${describeError(error)}`, "error");
+        setMsg("csv-msg", t("csv.not_stored", { why: describeError(error) }), "error");
       }
     }
   });
@@ -482,25 +626,47 @@ async function reloadEstimates() {
   await Promise.all([drawTrend(), drawFriction()]);
 }
 
+/** No such axis (or it failed to load): say so, and leave no panel on "Loading…". */
+function showNotFound(message) {
+  showBanner(message);
+  document.getElementById("axis-title").textContent = t("axis.not_found_title");
+  for (const section of document.querySelectorAll("main section, main .grid2, main .grid-axis")) section.classList.add("hidden");
+  document.getElementById("axis-sub").innerHTML =
+    `<a href="/heads/${enc(serial)}">${esc(serial)}</a> · <a href="/">${esc(t("head.back_to_fleet"))}</a>`;
+}
+
 async function main() {
   document.title = `${serial} ${axisName} · Shimcast`;
   const loads = Promise.all([
     api(base), api(`${base}/history`), api(`${base}/shim`).catch(() => null),
     api(`${base}/positioning?limit=20`).catch(() => null),
   ]);
-  const shell = initShell({ crumbs: [{ label: "Fleet", href: "/" },
-    { label: serial, href: `/heads/${enc(serial)}` }, { label: `Axis ${axisName}` }] });
+  loads.catch(() => {}); // awaited below; a 404 is handled there
+  const shell = initShell({ crumbs: [{ label: t("fleet.title"), href: "/" },
+    { label: serial, href: `/heads/${enc(serial)}` }, { label: t("head.axis", { axis: axisName }) }] });
   bindAdjustmentForm();
   bindCsvForm();
+  bindRange();
+  bindPlanForm(document.getElementById("plan-form"), { base, onChange: refreshJobs });
+  bindMakeJob(document.getElementById("alerts"), {
+    serial,
+    alertById: (id) => state.alerts.find((a) => a.id === id),
+    axisByName: () => state.axis,
+    onChange: refreshAfterWrite,
+  });
   try {
     const [axis, history, shim, positioning] = await loads;
     Object.assign(state, { axis, history, shim, positioning });
     state.alertsAvailable = Boolean((await features()).alerts);
+    state.jobsAvailable = await jobsAvailable();
+    state.head = await api(`/api/v1/heads/${enc(serial)}`);
     renderHeader();
     renderShim();
-    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshAlerts()]);
+    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshAlerts(), refreshJobs(),
+      loadCompareOptions()]);
   } catch (error) {
-    showBanner(error.status === 404 ? `No axis ${axisName} on head ${serial}.` : `Could not load the axis: ${describeError(error)}`);
+    showNotFound(error.status === 404 ? t("axis.not_found", { serial, axis: axisName })
+      : t("axis.load_failed", { error: describeError(error) }));
   }
   await shell;
   window.addEventListener("shimcast:unit", () => {
@@ -510,6 +676,8 @@ async function main() {
     drawTrend();
     drawFriction();
     drawPositioning();
+    refreshAlerts();
+    refreshJobs();
     if (csv.parsed) renderPreview();
   });
   onAlertEvent(({ alert }) => {

@@ -1,6 +1,7 @@
 // Parse the backlash CSVs that interferometer and calibrator software export:
 // a time column, a value column and optionally a temperature column, separated by ";" "," or tab.
-// Pure: text in, rows with per-row errors out (no DOM).
+// Text in, rows with per-row errors out (no DOM); messages from the catalog.
+import { t as msg } from "./i18n.js";
 
 const TIME_NAMES = /^(time|timestamp|date|datetime|date[ /_-]?time|measured[ _]?at|zeit|datum|zeitpunkt|zeitstempel|time[ _]?utc|utc)$/;
 const VALUE_NAMES = /(backlash|value|reversal|lost[ _]?motion|umkehr|spiel|wert|messwert)/;
@@ -93,7 +94,7 @@ export function parseReadingsCsv(text, { unitChoice = "auto", nowMs = Date.now()
   const content = lines
     .map((line, i) => ({ line: i + 1, text: line }))
     .filter((l) => l.text.trim() && !l.text.trim().startsWith("#"));
-  if (!content.length) return { problems: ["The file is empty."], rows: [] };
+  if (!content.length) return { problems: [msg("csv.empty")], rows: [] };
   const separator = detectSeparator(content[0].text);
   const decimalComma = separator !== ",";
   const first = splitLine(content[0].text, separator);
@@ -108,16 +109,16 @@ export function parseReadingsCsv(text, { unitChoice = "auto", nowMs = Date.now()
     const value = findColumn(header, VALUE_NAMES, [timeCol]);
     const temperature = findColumn(header, TEMP_NAMES, [timeCol, value]);
     columns = { time: timeCol, value, temperature: temperature >= 0 ? temperature : null };
-    if (columns.time < 0) problems.push(`No time column among: ${header.join(", ")}.`);
-    if (columns.value < 0) problems.push(`No backlash/value column among: ${header.join(", ")}.`);
+    if (columns.time < 0) problems.push(msg("csv.no_time", { columns: header.join(", ") }));
+    if (columns.value < 0) problems.push(msg("csv.no_value", { columns: header.join(", ") }));
   } else {
     columns = { time: 0, value: 1, temperature: first.length > 2 ? 2 : null };
   }
   const headerUnit = hasHeader && columns.value >= 0 ? unitFromHeader(header[columns.value]) : null;
   const valueUnit = unitChoice === "auto" ? headerUnit || "deg" : unitChoice;
   const unitNote = unitChoice === "auto"
-    ? headerUnit ? `values in ${valueUnit} (from the header)` : "values taken as degrees (the header names no unit)"
-    : `values in ${valueUnit}`;
+    ? headerUnit ? msg("csv.units_header", { unit: valueUnit }) : msg("csv.units_assumed")
+    : msg("csv.units", { unit: valueUnit });
   const rows = [];
   if (!problems.length) {
     for (const { line, text: raw } of hasHeader ? content.slice(1) : content) {
@@ -125,22 +126,22 @@ export function parseReadingsCsv(text, { unitChoice = "auto", nowMs = Date.now()
       const errors = [];
       const timeText = cells[columns.time] ?? "";
       const t = parseTime(timeText);
-      if (t === null) errors.push({ field: "measured_at", msg: `unreadable time "${timeText}" (use ISO 8601, e.g. 2026-03-01T08:00:00Z)` });
-      else if (t - nowMs > DAY_MS) errors.push({ field: "measured_at", msg: "lies more than a day in the future" });
+      if (t === null) errors.push({ field: "measured_at", msg: msg("csv.err.time", { text: timeText }) });
+      else if (t - nowMs > DAY_MS) errors.push({ field: "measured_at", msg: msg("csv.err.future") });
       const value = parseNumber(cells[columns.value] ?? "", decimalComma);
       let backlashDeg = null;
-      if (value === null) errors.push({ field: "backlash_deg", msg: "no value" });
-      else if (Number.isNaN(value)) errors.push({ field: "backlash_deg", msg: `not a number: "${cells[columns.value]}"` });
+      if (value === null) errors.push({ field: "backlash_deg", msg: msg("csv.err.no_value") });
+      else if (Number.isNaN(value)) errors.push({ field: "backlash_deg", msg: msg("csv.err.nan", { text: cells[columns.value] }) });
       else {
         backlashDeg = valueUnit === "arcsec" ? value / 3600 : value;
-        if (backlashDeg < 0) errors.push({ field: "backlash_deg", msg: "backlash cannot be negative" });
-        else if (backlashDeg >= MAX_BACKLASH_DEG) errors.push({ field: "backlash_deg", msg: `${value} ${valueUnit} is 1° or more: wrong unit?` });
+        if (backlashDeg < 0) errors.push({ field: "backlash_deg", msg: msg("csv.err.negative") });
+        else if (backlashDeg >= MAX_BACKLASH_DEG) errors.push({ field: "backlash_deg", msg: msg("csv.err.too_big", { value, unit: valueUnit }) });
       }
       let temperatureC = null;
       if (columns.temperature !== null) {
         const temp = parseNumber(cells[columns.temperature] ?? "", decimalComma);
-        if (temp !== null && Number.isNaN(temp)) errors.push({ field: "temperature_c", msg: `not a number: "${cells[columns.temperature]}"` });
-        else if (temp !== null && (temp < -40 || temp > 150)) errors.push({ field: "temperature_c", msg: "outside −40…150 °C" });
+        if (temp !== null && Number.isNaN(temp)) errors.push({ field: "temperature_c", msg: msg("csv.err.nan", { text: cells[columns.temperature] }) });
+        else if (temp !== null && (temp < -40 || temp > 150)) errors.push({ field: "temperature_c", msg: msg("csv.err.temp") });
         else temperatureC = temp;
       }
       rows.push({
@@ -152,7 +153,7 @@ export function parseReadingsCsv(text, { unitChoice = "auto", nowMs = Date.now()
         errors,
       });
     }
-    if (!rows.length) problems.push("The file has a header but no rows.");
+    if (!rows.length) problems.push(msg("csv.no_rows"));
   }
   return { problems, rows, separator, columns, header, valueUnit, unitNote, hasHeader };
 }

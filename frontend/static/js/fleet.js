@@ -1,20 +1,21 @@
-// Fleet page: every head's A and C axes, filters, sort, and the weekly due timeline.
+// Fleet page: every head's A and C axes, filters, sort, and the next 12 months' due dates.
 import { api, describeError } from "./api.js";
 import {
-  DAY_MS, STATUS_RANK, chipHtml, dueHtml, esc, fmtAngle,
-  fmtGrowthPerMonth, fmtRelative, fmtShort, unitLabel,
+  DAY_MS, STATUS_COLOR, STATUS_RANK, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
+  fmtDate, fmtRelative, fmtShort, growthHtml, num, staleChipHtml,
 } from "./format.js";
+import { t } from "./i18n.js";
 import { PLOT_CONFIG, layout, plotlyReady } from "./plot.js";
 import { initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
 const PAGE_SIZE = 5000;
-const TIMELINE_WEEKS = 12;
-const SITE_COLORS = ["#1f5f8b", "#6c8ebf", "#8aa36c", "#b48a5a", "#7d6a9e", "#4f9a94", "#a0707a",
-  "#5d6d7e", "#c2a25a", "#3f7f5f"];
+const HORIZON_DAYS = 365;
+const CHART_ROWS = 40;
 
 const ROWS_STEP = 200;
 const state = {
-  heads: [], q: "", site: "", status: "", sort: "due", alertsOnly: false, week: null, shown: ROWS_STEP,
+  heads: [], jobs: [], q: "", site: "", status: "", stale: false, sort: "due", alertsOnly: false,
+  shown: ROWS_STEP,
 };
 
 function readUrl() {
@@ -24,6 +25,7 @@ function readUrl() {
   state.status = p.get("status") || "";
   state.sort = ["due", "backlash", "serial"].includes(p.get("sort")) ? p.get("sort") : "due";
   state.alertsOnly = p.get("alerts") === "1";
+  state.stale = p.get("stale") === "1";
 }
 
 function writeUrl() {
@@ -33,6 +35,7 @@ function writeUrl() {
   if (state.status) p.set("status", state.status);
   if (state.sort !== "due") p.set("sort", state.sort);
   if (state.alertsOnly) p.set("alerts", "1");
+  if (state.stale) p.set("stale", "1");
   const query = p.toString();
   history.replaceState(null, "", query ? `?${query}` : location.pathname);
 }
@@ -65,33 +68,18 @@ function headLoad(head) {
   return worst;
 }
 
-function weekStart(ms) {
-  const d = new Date(ms);
-  d.setHours(0, 0, 0, 0);
-  d.setDate(d.getDate() - ((d.getDay() + 6) % 7));
-  return d.getTime();
-}
-
 function visibleHeads() {
   const now = Date.now();
   const q = state.q.trim().toLowerCase();
-  let heads = state.heads.filter(
+  const heads = state.heads.filter(
     (h) =>
       (!q || h.serial.toLowerCase().includes(q) || h.name.toLowerCase().includes(q) ||
         h.machine.toLowerCase().includes(q)) &&
       (!state.site || h.site === state.site) &&
       (!state.status || h.status === state.status) &&
-      (!state.alertsOnly || h.axes.some((a) => a.open_alerts > 0)),
+      (!state.alertsOnly || h.axes.some((a) => a.open_alerts > 0)) &&
+      (!state.stale || h.stale),
   );
-  if (state.week !== null) {
-    heads = heads.filter((h) =>
-      h.axes.some((a) => {
-        const due = axisDueMs(a, now);
-        return state.week === "overdue" ? a.status === "overdue"
-          : a.status !== "overdue" && due >= state.week && due < state.week + 7 * DAY_MS;
-      }),
-    );
-  }
   const bySerial = (a, b) => (a.serial < b.serial ? -1 : a.serial > b.serial ? 1 : 0);
   if (state.sort === "serial") heads.sort(bySerial);
   else if (state.sort === "backlash") heads.sort((a, b) => headLoad(b) - headLoad(a) || bySerial(a, b));
@@ -102,17 +90,19 @@ function visibleHeads() {
   return heads;
 }
 
-function axisCells(axis) {
+function axisCells(axis, serial) {
+  const U = angleUnit(axis.wheel_pitch_radius_mm);
   const share = axis.backlash_deg !== null && axis.limit_deg ? axis.backlash_deg / axis.limit_deg : null;
-  const shareText = share === null ? "" : `<div class="span">${Math.round(share * 100)} % of limit</div>`;
+  const shareText = share === null ? "" : `<div class="span">${esc(t("fleet.share", { pct: num(share * 100, 0) }))}</div>`;
   const alerts = axis.open_alerts || 0;
-  return `<td>${esc(axis.name)}</td>
-    <td>${chipHtml(axis.status)}</td>
-    <td class="num">${fmtAngle(axis.backlash_deg)}${shareText}</td>
-    <td class="num nowrap">${fmtGrowthPerMonth(axis.growth_deg_per_day)}</td>
-    <td>${axis.status === "overdue" ? '<span class="bad-text">now</span>' : dueHtml(axis.due_p10, axis.due_p50, axis.due_p90)}</td>
+  const axisHref = `/heads/${encodeURIComponent(serial)}/axes/${encodeURIComponent(axis.name)}`;
+  return `<td><a href="${axisHref}" aria-label="${esc(t("fleet.axis_link", { serial, axis: axis.name }))}">${esc(axis.name)}</a></td>
+    <td><div class="chips">${chipHtml(axis.status)}${axis.stale ? staleChipHtml(axis.last_measured_at) : ""}</div></td>
+    <td class="num">${backlashHtml(axis, U)}${shareText}</td>
+    <td class="num">${growthHtml(axis, U)}</td>
+    <td>${dueHtml(axis)}</td>
     <td class="num"><span class="alerts-n${alerts ? "" : " zero"}" data-alerts="${alerts}">${alerts}</span></td>
-    <td class="nowrap">${axis.last_measured_at ? `${fmtShort(axis.last_measured_at)} <span class="span">${fmtRelative(axis.last_measured_at)}</span>` : '<span class="muted">never</span>'}</td>`;
+    <td class="nowrap">${axis.last_measured_at ? `${fmtShort(axis.last_measured_at)} <span class="span">${esc(fmtRelative(axis.last_measured_at))}</span>` : `<span class="muted">${esc(t("fleet.never"))}</span>`}</td>`;
 }
 
 function headRows(head) {
@@ -121,12 +111,11 @@ function headRows(head) {
   const info = `<td class="serial headinfo" rowspan="${n}"><a href="${href}">${esc(head.serial)}</a>
       <div class="span">${esc(head.name)}</div></td>
     <td class="headinfo wide-only" rowspan="${n}">${esc(head.site)}<div class="span">${esc(head.machine)}</div></td>`;
-  if (!head.axes.length) return `<tr class="head-first" data-serial="${esc(head.serial)}">${info}<td colspan="7" class="muted">no axes</td></tr>`;
+  if (!head.axes.length) return `<tr class="head-first" data-serial="${esc(head.serial)}">${info}<td colspan="7" class="muted">${esc(t("fleet.no_axes"))}</td></tr>`;
   return head.axes
     .map((axis, i) => {
-      const axisHref = `${href}/axes/${encodeURIComponent(axis.name)}`;
-      const cells = axisCells(axis).replace(`<td>${esc(axis.name)}</td>`, `<td><a href="${axisHref}" aria-label="${esc(head.serial)} axis ${esc(axis.name)}">${esc(axis.name)}</a></td>`);
-      return `<tr class="${i === 0 ? "head-first" : ""}" data-serial="${esc(head.serial)}" data-axis="${esc(axis.name)}" data-status="${esc(axis.status)}">${i === 0 ? info : ""}${cells}</tr>`;
+      const cells = axisCells(axis, head.serial);
+      return `<tr class="${i === 0 ? "head-first" : ""}" data-serial="${esc(head.serial)}" data-axis="${esc(axis.name)}" data-status="${esc(axis.status)}" data-stale="${axis.stale ? "1" : "0"}">${i === 0 ? info : ""}${cells}</tr>`;
     })
     .join("");
 }
@@ -140,124 +129,113 @@ function renderTable({ keepShown = false } = {}) {
   document.getElementById("fleet-body").innerHTML = shown.map(headRows).join("");
   const more = document.getElementById("more");
   more.classList.toggle("hidden", shown.length >= heads.length);
-  more.querySelector("span").textContent = `Showing ${shown.length} of ${heads.length} heads.`;
+  more.querySelector("span").textContent = t("fleet.showing", { shown: shown.length, n: heads.length });
   document.getElementById("empty").classList.toggle("hidden", heads.length > 0);
-  const weekText = state.week === null ? "" : state.week === "overdue" ? " · overdue axes only"
-    : ` · due in the week of ${fmtShort(state.week)}`;
-  document.getElementById("counts").innerHTML =
-    `${heads.length} of ${state.heads.length} heads${esc(weekText)}` +
-    (state.week !== null ? ' <button type="button" class="secondary" id="clear-week">show all weeks</button>' : "");
-  document.getElementById("clear-week")?.addEventListener("click", () => {
-    state.week = null;
-    renderTable();
-  });
-  for (const el of document.querySelectorAll(".unit-label")) el.textContent = `(${unitLabel()})`;
+  document.getElementById("counts").textContent = t("fleet.counts", { shown: heads.length, n: state.heads.length });
+  const u = angleUnit(1);
+  for (const el of document.querySelectorAll(".unit-label")) el.textContent = `(${u.label.trim()})`;
   writeUrl();
 }
 
 function renderSites() {
   const select = document.getElementById("f-site");
   const sites = [...new Set(state.heads.map((h) => h.site).filter(Boolean))].sort();
-  select.innerHTML = '<option value="">All sites</option>' +
+  select.innerHTML = `<option value="">${esc(t("fleet.all_sites"))}</option>` +
     sites.map((s) => `<option value="${esc(s)}">${esc(s)}</option>`).join("");
   select.value = sites.includes(state.site) ? state.site : "";
 }
 
-function timelineData(heads) {
-  const now = Date.now();
-  const start = weekStart(now);
-  const weeks = Array.from({ length: TIMELINE_WEEKS }, (_, i) => start + i * 7 * DAY_MS);
-  const labels = ["Overdue", ...weeks.map((w) => fmtShort(w))];
-  const keys = ["overdue", ...weeks];
-  const sites = [...new Set(heads.map((h) => h.site || "—"))].sort();
-  const counts = new Map(sites.map((s) => [s, labels.map(() => [])]));
-  const possible = labels.map(() => 0);
-  const end = start + TIMELINE_WEEKS * 7 * DAY_MS;
+/** Axes for the due-date chart: due (P50) or overdue within the next 12 months, soonest first. */
+function chartRows(heads, now) {
+  const end = now + HORIZON_DAYS * DAY_MS;
+  const jobsByAxis = new Map();
+  for (const job of state.jobs) {
+    const key = `${job.serial} ${job.axis}`;
+    if (!jobsByAxis.has(key)) jobsByAxis.set(key, job);
+  }
+  const rows = [];
   let later = 0;
   let unknown = 0;
   for (const head of heads) {
     for (const axis of head.axes) {
-      const tag = `${head.serial} ${axis.name}`;
-      if (axis.status === "overdue") {
-        counts.get(head.site || "—")[0].push(tag);
-        continue;
-      }
-      if (!axis.due_p50) {
+      const key = `${head.serial} ${axis.name}`;
+      const due = axisDueMs(axis, now);
+      if (!Number.isFinite(due)) {
         unknown += 1;
         continue;
       }
-      const due = Date.parse(axis.due_p50);
-      const slot = Math.floor((Math.max(due, start) - start) / (7 * DAY_MS));
-      if (due >= end) later += 1;
-      else counts.get(head.site || "—")[slot + 1].push(tag);
-      if (axis.due_p10) {
-        const lo = Date.parse(axis.due_p10);
-        const hi = axis.due_p90 ? Date.parse(axis.due_p90) : Infinity;
-        weeks.forEach((w, i) => {
-          if (lo < w + 7 * DAY_MS && hi >= w) possible[i + 1] += 1;
-        });
+      if (due > end) {
+        later += 1;
+        continue;
       }
+      rows.push({ key, serial: head.serial, axis, due, job: jobsByAxis.get(key) || null });
     }
   }
-  return { labels, keys, sites, counts, possible, later, unknown };
-}
-
-function hoverList(tags) {
-  const shown = tags.slice(0, 12).join("<br>");
-  return tags.length > 12 ? `${shown}<br>… and ${tags.length - 12} more` : shown;
+  rows.sort((a, b) => a.due - b.due || (a.key < b.key ? -1 : 1));
+  return { rows: rows.slice(0, CHART_ROWS), more: Math.max(rows.length - CHART_ROWS, 0), later, unknown };
 }
 
 async function renderTimeline() {
   const Plotly = await plotlyReady();
-  const data = timelineData(state.heads);
-  const traces = data.sites.map((site, i) => ({
-    type: "bar",
-    name: site,
-    x: data.labels,
-    y: data.counts.get(site).map((tags) => tags.length),
-    customdata: data.counts.get(site).map(hoverList),
-    hovertemplate: `<b>${esc(site)}</b> · %{x}: %{y} axes<br>%{customdata}<extra></extra>`,
-    marker: { color: SITE_COLORS[i % SITE_COLORS.length] },
-  }));
-  traces.push({
-    type: "scatter",
-    mode: "lines+markers",
-    name: "P10–P90 window overlaps week",
-    x: data.labels,
-    y: data.possible.map((v, i) => (i === 0 ? null : v)),
-    line: { color: "#8d9aab", dash: "dot", width: 1.5 },
-    marker: { size: 5, color: "#8d9aab" },
-    hovertemplate: "%{x}: %{y} axes could fall due (P10–P90)<extra></extra>",
-  });
-  const totals = data.labels.map((_, i) =>
-    data.sites.reduce((sum, site) => sum + data.counts.get(site)[i].length, 0));
-  const peak = Math.max(...totals, ...data.possible);
+  const now = Date.now();
+  const end = now + HORIZON_DAYS * DAY_MS;
+  const { rows, more, later, unknown } = chartRows(state.heads, now);
   const el = document.getElementById("timeline");
-  await Plotly.react(
-    el,
-    traces,
-    layout({
-      barmode: "stack",
-      bargap: 0.25,
-      margin: { l: 44, r: 10, t: 8, b: 70 },
-      yaxis: { title: { text: "axes due" }, rangemode: "tozero", dtick: peak <= 8 ? 1 : null },
-      xaxis: { type: "category", automargin: true, title: { text: "week starting Monday" } },
-      legend: { orientation: "h", y: -0.3, x: 0 },
-      shapes: [{ type: "rect", xref: "x", yref: "paper", x0: -0.5, x1: 0.5, y0: 0, y1: 1,
-        fillcolor: "#f9dedc", opacity: 0.5, line: { width: 0 }, layer: "below" }],
-    }),
-    PLOT_CONFIG,
-  );
+  el.style.height = `${Math.max(160, 70 + 22 * rows.length)}px`;
+  const clip = (ms) => new Date(Math.min(Math.max(ms, now), end)).toISOString();
+  // y: one category per axis, soonest at the top.
+  const y = rows.map((r) => r.key);
+  const bandX = [];
+  const bandY = [];
+  for (const r of rows) {
+    const a = r.axis;
+    const lo = a.status === "overdue" ? now : a.due_p10 ? Date.parse(a.due_p10) : r.due;
+    const hi = a.due_p90 ? Date.parse(a.due_p90) : end;
+    bandX.push(clip(lo), clip(hi), null);
+    bandY.push(r.key, r.key, null);
+  }
+  const hover = rows.map((r) => {
+    const a = r.axis;
+    const p = a.status === "overdue" ? t("due.now") : fmtDate(a.due_p50);
+    const band = a.due_p10 ? `${fmtDate(a.due_p10)} – ${a.due_p90 ? fmtDate(a.due_p90) : t("why.no_band")}` : "";
+    return `${esc(r.key)} · ${esc(t(`status.${a.status}`))}<br>P50 ${esc(p)}${band ? `<br>P10–P90 ${esc(band)}` : ""}`;
+  });
+  const traces = [
+    { type: "scatter", mode: "lines", x: bandX, y: bandY, name: t("fleet.chart.band"),
+      line: { color: "rgba(31,95,139,0.35)", width: 9 }, hoverinfo: "skip", connectgaps: false },
+    { type: "scatter", mode: "markers", x: rows.map((r) => new Date(r.due).toISOString()), y,
+      name: t("fleet.chart.p50"), customdata: hover, hovertemplate: "%{customdata}<extra></extra>",
+      marker: { symbol: "line-ns-open", size: 16, line: { width: 3 },
+        color: rows.map((r) => STATUS_COLOR[r.axis.status] || STATUS_COLOR.unknown) } },
+  ];
+  const withJob = rows.filter((r) => r.job);
+  if (withJob.length) {
+    const late = (r) => r.axis.due_p90 && Date.parse(r.job.planned_for) > Date.parse(r.axis.due_p90);
+    traces.push({ type: "scatter", mode: "markers", name: t("fleet.chart.job"),
+      x: withJob.map((r) => clip(Date.parse(r.job.planned_for))), y: withJob.map((r) => r.key),
+      customdata: withJob.map((r) => `${esc(r.key)}: ${esc(t("jobs.planned_for", { when: fmtDate(r.job.planned_for) }))}${late(r) ? `<br><b>${esc(t("fleet.chart.job_late"))}</b>` : ""}`),
+      hovertemplate: "%{customdata}<extra></extra>", meta: withJob.map((r) => (late(r) ? "late" : "ok")),
+      marker: { symbol: withJob.map((r) => (late(r) ? "x" : "diamond")), size: 11,
+        color: withJob.map((r) => (late(r) ? "#b3261e" : "#2e7d4f")), line: { width: 1, color: "#1d2733" } } });
+  }
+  await Plotly.react(el, traces, layout({
+    margin: { l: 10, r: 16, t: 8, b: 40 },
+    xaxis: { type: "date", range: [new Date(now - 3 * DAY_MS).toISOString(), new Date(end).toISOString()] },
+    yaxis: { type: "category", autorange: "reversed", automargin: true, gridcolor: "#f0f2f5" },
+    legend: { orientation: "h", y: 1.02, yanchor: "bottom", x: 0 },
+    showlegend: rows.length > 0,
+    shapes: [{ type: "line", xref: "x", yref: "paper", x0: new Date(now).toISOString(), x1: new Date(now).toISOString(), y0: 0, y1: 1, line: { color: "#b3261e", width: 1 } }],
+  }), { ...PLOT_CONFIG, displayModeBar: false });
   el.removeAllListeners?.("plotly_click");
   el.on("plotly_click", (event) => {
-    const index = event.points[0].pointIndex;
-    state.week = data.keys[index];
-    renderTable();
-    document.getElementById("fleet-body").closest("section").scrollIntoView({ block: "start" });
+    const row = rows.find((r) => r.key === event.points[0].y);
+    if (row) location.href = `/heads/${encodeURIComponent(row.serial)}/axes/${encodeURIComponent(row.axis.name)}`;
   });
-  document.getElementById("timeline-note").textContent =
-    `Bars: axes whose P50 due date falls in the week (overdue first), by site; click a bar to list them. ` +
-    `${data.later} axes are due later, ${data.unknown} have no estimate yet.`;
+  const bits = [t("fleet.chart.note")];
+  if (!rows.length) bits.push(t("fleet.chart.empty"));
+  if (more) bits.push(t("fleet.chart.more", { n: more }));
+  bits.push(t("fleet.chart.later", { later, unknown }));
+  document.getElementById("timeline-note").textContent = bits.join(" ");
 }
 
 function bindFilters() {
@@ -266,6 +244,9 @@ function bindFilters() {
   const status = document.getElementById("f-status");
   const sort = document.getElementById("f-sort");
   const alerts = document.getElementById("f-alerts");
+  const stale = document.getElementById("f-stale");
+  stale.checked = state.stale;
+  stale.addEventListener("change", () => { state.stale = stale.checked; renderTable(); });
   q.value = state.q;
   status.value = state.status;
   sort.value = state.sort;
@@ -280,8 +261,9 @@ function bindFilters() {
   sort.addEventListener("change", () => { state.sort = sort.value; renderTable(); });
   alerts.addEventListener("change", () => { state.alertsOnly = alerts.checked; renderTable(); });
   document.getElementById("f-clear").addEventListener("click", () => {
-    Object.assign(state, { q: "", site: "", status: "", sort: "due", alertsOnly: false, week: null });
+    Object.assign(state, { q: "", site: "", status: "", sort: "due", alertsOnly: false, stale: false });
     q.value = ""; site.value = ""; status.value = ""; sort.value = "due"; alerts.checked = false;
+    stale.checked = false;
     renderTable();
   });
   document.getElementById("filters").addEventListener("submit", (e) => e.preventDefault());
@@ -323,12 +305,13 @@ function onAlert({ alert }) {
 async function main() {
   readUrl();
   const headsPromise = loadHeads();
-  initShell({ crumbs: [{ label: "Fleet" }] });
+  document.title = `${t("fleet.title")} · Shimcast`;
+  initShell({ crumbs: [{ label: t("fleet.title") }] });
   bindFilters();
   try {
     state.heads = await headsPromise;
   } catch (error) {
-    showBanner(`Could not load the fleet: ${describeError(error)}`);
+    showBanner(t("fleet.load_failed", { error: describeError(error) }));
     markReady();
     return;
   }
@@ -337,9 +320,9 @@ async function main() {
   try {
     await renderTimeline();
   } catch (error) {
-    showBanner(`Could not draw the timeline: ${describeError(error)}`);
+    showBanner(t("fleet.chart_failed", { error: describeError(error) }));
   }
-  window.addEventListener("shimcast:unit", renderTable);
+  window.addEventListener("shimcast:unit", () => renderTable({ keepShown: true }));
   onAlertEvent(onAlert);
   markReady();
 }

@@ -1,75 +1,114 @@
-// Units, numbers, dates and status chips shared by every page.
+// Units, numbers, dates and status chips shared by every page: the one formatter every panel,
+// table, tooltip and chart goes through, so all of them follow the unit switch and the locale.
+import { locale, t } from "./i18n.js";
 
 const UNIT_STORAGE = "shimcast.unit";
 export const ARCSEC_PER_DEG = 3600;
 export const DAYS_PER_MONTH = 30.4375;
 export const DAY_MS = 86_400_000;
+export const UNITS = ["arcsec", "deg", "um"];
+const DEG_TO_RAD = Math.PI / 180;
+const UM_PER_MM = 1000;
 
+/** The display unit for backlash: arc-seconds (default; calibrators report them), degrees, or µm
+ *  at the wheel's pitch circle. */
 export function unit() {
-  return localStorage.getItem(UNIT_STORAGE) === "arcsec" ? "arcsec" : "deg";
+  const stored = localStorage.getItem(UNIT_STORAGE);
+  return UNITS.includes(stored) ? stored : "arcsec";
 }
 
 export function setUnit(value) {
-  localStorage.setItem(UNIT_STORAGE, value === "arcsec" ? "arcsec" : "deg");
+  localStorage.setItem(UNIT_STORAGE, UNITS.includes(value) ? value : "arcsec");
   window.dispatchEvent(new CustomEvent("shimcast:unit"));
 }
 
-export function unitLabel(u = unit()) {
-  return u === "arcsec" ? "″" : "°";
+const nfCache = new Map();
+function nf(minDigits, maxDigits = minDigits, signed = false) {
+  const key = `${minDigits}/${maxDigits}/${signed}`;
+  if (!nfCache.has(key)) {
+    nfCache.set(key, new Intl.NumberFormat(locale(), {
+      minimumFractionDigits: minDigits, maximumFractionDigits: maxDigits,
+      signDisplay: signed ? "exceptZero" : "auto",
+    }));
+  }
+  return nfCache.get(key);
 }
 
-export function unitName(u = unit()) {
-  return u === "arcsec" ? "arcsec" : "deg";
+/** A number in the viewer's locale with a fixed number of decimals. */
+export function num(value, digits = 3, { signed = false } = {}) {
+  return nf(digits, digits, signed).format(value);
 }
 
-/** An angle in degrees expressed in the display unit. */
-export function toUnit(deg, u = unit()) {
-  if (deg === null || deg === undefined) return null;
-  return u === "arcsec" ? deg * ARCSEC_PER_DEG : deg;
+function finite(value) {
+  return value !== null && value !== undefined && Number.isFinite(value);
 }
 
-/** A value typed in the display unit, back to degrees. */
-export function fromUnit(value, u = unit()) {
-  return u === "arcsec" ? value / ARCSEC_PER_DEG : value;
-}
-
-export function unitScale(u = unit()) {
-  return u === "arcsec" ? ARCSEC_PER_DEG : 1;
-}
-
-export function fmtAngle(deg, { u = unit(), signed = false } = {}) {
-  if (deg === null || deg === undefined || !Number.isFinite(deg)) return "–";
-  const v = toUnit(deg, u);
-  const digits = u === "arcsec" ? (Math.abs(v) < 10 ? 2 : 1) : 4;
-  const text = v.toFixed(digits);
-  return `${signed && v > 0 ? "+" : ""}${text}${unitLabel(u)}`;
-}
-
-export function fmtGrowthPerMonth(degPerDay, u = unit()) {
-  if (degPerDay === null || degPerDay === undefined || !Number.isFinite(degPerDay)) return "–";
-  const v = toUnit(degPerDay * DAYS_PER_MONTH, u);
-  const digits = u === "arcsec" ? 2 : 5;
-  return `${v > 0 ? "+" : ""}${v.toFixed(digits)}${unitLabel(u)}/mo`;
+/**
+ * The display unit for one axis. ``wheelPitchRadiusMm`` (r_p) is needed for µm at the pitch
+ * circle: δ = β·r_p with β in radians, i.e. δ_µm = β_deg · π/180 · r_p_mm · 1000.
+ * Returns {unit, scale (display units per degree), label, name, angle(), growth(), fromUnit()}.
+ */
+export function angleUnit(wheelPitchRadiusMm, u = unit()) {
+  const usable = u !== "um" || (Number.isFinite(wheelPitchRadiusMm) && wheelPitchRadiusMm > 0);
+  const v = usable ? u : "arcsec";
+  const scale = v === "arcsec" ? ARCSEC_PER_DEG : v === "deg" ? 1 : DEG_TO_RAD * wheelPitchRadiusMm * UM_PER_MM;
+  const label = v === "arcsec" ? "″" : v === "deg" ? "°" : " µm";
+  const digitsFor = (x) => (v === "deg" ? 4 : Math.abs(x) < 10 ? 2 : 1);
+  return {
+    unit: v,
+    scale,
+    label,
+    name: t(`unit.${v}`),
+    /** An angle in degrees, as text in the display unit ("–" only for no value). */
+    angle(deg, { signed = false } = {}) {
+      if (!finite(deg)) return "–";
+      const x = deg * scale;
+      return `${num(x, digitsFor(x), { signed })}${label}`;
+    },
+    /** A display-unit value, for form inputs (no grouping, "." decimal as inputs expect). */
+    value(deg) {
+      return finite(deg) ? Number((deg * scale).toPrecision(4)) : null;
+    },
+    growth(degPerDay) {
+      if (!finite(degPerDay)) return "–";
+      const x = degPerDay * DAYS_PER_MONTH * scale;
+      return `${num(x, v === "deg" ? 5 : 2, { signed: true })}${label}${t("unit.per_month")}`;
+    },
+    /** A value typed in the display unit, back to degrees. */
+    fromUnit(x) {
+      return x / scale;
+    },
+  };
 }
 
 export function fmtNumber(value, digits = 3, suffix = "") {
-  if (value === null || value === undefined || !Number.isFinite(value)) return "–";
-  return `${value.toFixed(digits)}${suffix}`;
+  if (!finite(value)) return "–";
+  return `${num(value, digits)}${suffix}`;
 }
 
 export function fmtMm(value, { signed = false, digits = 3 } = {}) {
-  if (value === null || value === undefined || !Number.isFinite(value)) return "–";
-  return `${signed && value > 0 ? "+" : ""}${value.toFixed(digits)} mm`;
+  if (!finite(value)) return "–";
+  return `${num(value, digits, { signed })} mm`;
 }
 
 export function fmtForce(n) {
-  if (n === null || n === undefined || !Number.isFinite(n)) return "–";
-  return `${Math.round(n).toLocaleString()} N`;
+  if (!finite(n)) return "–";
+  return `${num(Math.round(n), 0)} N`;
 }
 
-const dateFmt = new Intl.DateTimeFormat(undefined, { dateStyle: "medium" });
-const dateTimeFmt = new Intl.DateTimeFormat(undefined, { dateStyle: "medium", timeStyle: "short" });
-const shortFmt = new Intl.DateTimeFormat(undefined, { day: "numeric", month: "short" });
+let dateFmts = null;
+function fmts() {
+  if (!dateFmts) {
+    const l = locale();
+    dateFmts = {
+      date: new Intl.DateTimeFormat(l, { dateStyle: "medium" }),
+      dateTime: new Intl.DateTimeFormat(l, { dateStyle: "medium", timeStyle: "short" }),
+      short: new Intl.DateTimeFormat(l, { day: "numeric", month: "short" }),
+      relative: new Intl.RelativeTimeFormat(l, { numeric: "auto" }),
+    };
+  }
+  return dateFmts;
+}
 export const timeZone = Intl.DateTimeFormat().resolvedOptions().timeZone;
 
 function asDate(value) {
@@ -80,39 +119,30 @@ function asDate(value) {
 
 export function fmtDate(value) {
   const d = asDate(value);
-  return d ? dateFmt.format(d) : "–";
+  return d ? fmts().date.format(d) : "–";
 }
 
 export function fmtDateTime(value) {
   const d = asDate(value);
-  return d ? dateTimeFmt.format(d) : "–";
+  return d ? fmts().dateTime.format(d) : "–";
 }
 
 export function fmtShort(value) {
   const d = asDate(value);
-  return d ? shortFmt.format(d) : "–";
+  return d ? fmts().short.format(d) : "–";
 }
 
-/** "in 12 d" / "3 d ago" relative to now. */
+/** "in 12 days" / "3 days ago" / "today" relative to now, in the viewer's language. */
 export function fmtRelative(value, now = Date.now()) {
   const d = asDate(value);
   if (!d) return "";
   const days = Math.round((d.getTime() - now) / DAY_MS);
-  if (days === 0) return "today";
-  if (Math.abs(days) < 120) return days > 0 ? `in ${days} d` : `${-days} d ago`;
-  const months = Math.round(days / DAYS_PER_MONTH);
-  return months > 0 ? `in ${months} mo` : `${-months} mo ago`;
+  if (Math.abs(days) < 120) return fmts().relative.format(days, "day");
+  return fmts().relative.format(Math.round(days / DAYS_PER_MONTH), "month");
 }
 
 export const STATUSES = ["overdue", "due", "plan", "ok", "unknown"];
 export const STATUS_RANK = { ok: 0, unknown: 1, plan: 2, due: 3, overdue: 4 };
-export const STATUS_TITLE = {
-  ok: "Backlash well inside the limit",
-  plan: "P10 due date within 30 days: plan the adjustment",
-  due: "P50 due date within 7 days",
-  overdue: "Estimated backlash above the limit",
-  unknown: "Too few readings for an estimate",
-};
 export const STATUS_COLOR = {
   ok: "#2e7d4f",
   plan: "#c9a400",
@@ -120,6 +150,7 @@ export const STATUS_COLOR = {
   overdue: "#b3261e",
   unknown: "#8d9aab",
 };
+export const SEVERITIES = ["critical", "major", "minor", "warning", "info"];
 
 export function esc(text) {
   return String(text ?? "").replace(/[&<>"']/g, (c) => ({
@@ -129,16 +160,50 @@ export function esc(text) {
 
 export function chipHtml(status) {
   const s = STATUS_RANK[status] === undefined ? "unknown" : status;
-  return `<span class="chip ${s}" title="${esc(STATUS_TITLE[s])}">${s}</span>`;
+  return `<span class="chip ${s}" data-status="${s}" title="${esc(t(`status.${s}.title`))}">${esc(t(`status.${s}`))}</span>`;
+}
+
+/** The "stale" chip: readings older than the site's interval. */
+export function staleChipHtml(lastMeasuredAt) {
+  return `<span class="chip stale" data-testid="stale-chip" title="${esc(t("stale.title", { when: fmtDate(lastMeasuredAt) }))}">${esc(t("stale"))}</span>`;
 }
 
 export function severityChipHtml(severity) {
-  return `<span class="chip sev-${esc(severity)}">${esc(severity)}</span>`;
+  const s = SEVERITIES.includes(severity) ? severity : "info";
+  return `<span class="chip sev-${s}" data-severity="${esc(severity)}">${esc(t(`severity.${s}`))}</span>`;
 }
 
-/** The due P50 with its P10–P90 span, as HTML. */
-export function dueHtml(p10, p50, p90) {
-  if (!p50) return '<span class="muted">–</span>';
-  const span = p10 && p90 ? `<div class="span">${fmtShort(p10)} – ${fmtShort(p90)}</div>` : "";
-  return `<div class="nowrap">${fmtDate(p50)} <span class="span">${fmtRelative(p50)}</span></div>${span}`;
+/** "–" with the reason as visible small text: every dash says why. */
+export function whyDash(reasonKey) {
+  return `<span class="muted why" data-why="${esc(reasonKey)}">– <span class="span">${esc(t(reasonKey))}</span></span>`;
+}
+
+/** Why an axis has no due date, from the API's due_reason. */
+export function dueReasonKey(dueReason) {
+  return {
+    no_growth: "why.no_growth",
+    beyond_horizon: "why.beyond_horizon",
+    insufficient_data: "why.no_estimate",
+  }[dueReason] || "why.no_estimate";
+}
+
+/** The next adjustment of an axis summary as HTML: "now", P50 with its P10–P90 span, or why not. */
+export function dueHtml(axis) {
+  if (axis.status === "overdue") return `<span class="bad-text">${esc(t("due.now"))}</span>`;
+  if (!axis.due_p50) return whyDash(dueReasonKey(axis.due_reason));
+  const span = axis.due_p10 && axis.due_p90
+    ? `<div class="span">${fmtShort(axis.due_p10)} – ${fmtShort(axis.due_p90)}</div>`
+    : `<div class="span why" data-why="why.no_band">${esc(t("why.no_band"))}</div>`;
+  return `<div class="nowrap">${fmtDate(axis.due_p50)} <span class="span">${esc(fmtRelative(axis.due_p50))}</span></div>${span}`;
+}
+
+/** Backlash now of an axis summary, or why there is none. */
+export function backlashHtml(axis, U) {
+  return axis.backlash_deg === null || axis.backlash_deg === undefined ? whyDash("why.no_estimate") : esc(U.angle(axis.backlash_deg));
+}
+
+/** Growth per month of an axis summary, or why there is none. */
+export function growthHtml(axis, U) {
+  return axis.growth_deg_per_day === null || axis.growth_deg_per_day === undefined
+    ? whyDash("why.no_estimate") : esc(U.growth(axis.growth_deg_per_day));
 }

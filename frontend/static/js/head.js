@@ -1,63 +1,155 @@
-// Head page: both axes side by side with small trends, drive data, alerts and adjustments.
-import { api, describeError, enc, features } from "./api.js";
+// Head page: both axes side by side with small trends, drive data (editable with a maintain
+// key), alerts and adjustments.
+import { api, apiKey, describeError, enc, features } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
 import {
-  chipHtml, dueHtml, esc, fmtAngle, fmtDate, fmtDateTime, fmtGrowthPerMonth, fmtMm, fmtRelative,
-  toUnit, unitLabel, unitScale,
+  angleUnit, backlashHtml, chipHtml, dueHtml, esc, fmtDate, fmtDateTime, fmtMm, fmtRelative,
+  growthHtml, num, staleChipHtml,
 } from "./format.js";
+import { t } from "./i18n.js";
+import { bindMakeJob, jobActions, jobsAvailable, loadJobs, renderJobs } from "./jobs.js";
 import { PLOT_CONFIG, afterPaint, bandXY, layout, plotlyReady } from "./plot.js";
-import { initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
+import { askForKey, initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
 const serial = decodeURIComponent(location.pathname.split("/")[2] || "");
-const state = { head: null, axes: {}, histories: {}, alertsAvailable: false };
+const state = {
+  head: null, axes: {}, histories: {}, alerts: [], alertsAvailable: false, jobsAvailable: false, editing: null,
+};
 
+// [field, unit text, editable]; "angle" follows the unit switch.
 const DRIVE_ROWS = [
-  ["lead_mm", "Lead", "mm"], ["pitch_diameter_mm", "Worm pitch diameter", "mm"],
-  ["wheel_pitch_radius_mm", "Wheel pitch radius", "mm"], ["wheel_teeth", "Wheel teeth", ""],
-  ["worm_starts", "Worm starts", ""], ["reduction_ratio", "Reduction ratio", ""],
-  ["lead_angle_deg", "Lead angle", "°"], ["pressure_angle_deg", "Pressure angle", "°"],
-  ["friction_coefficient", "Friction coefficient", ""], ["backlash_limit_deg", "Backlash limit", "angle"],
-  ["shim_thickness_mm", "Shim thickness", "mm"], ["shim_step_mm", "Shim step", "mm"],
-  ["shim_model", "Shim model", ""], ["rated_torque_nm", "Rated torque", "N·m"],
-  ["clamping_force_capacity_n", "Clamping force capacity", "N"], ["worm_length_mm", "Worm length", "mm"],
-  ["thermal_expansion_per_k", "Thermal expansion", "1/K"],
+  ["lead_mm", "mm", true], ["pitch_diameter_mm", "mm", true],
+  ["wheel_pitch_radius_mm", "mm", true], ["wheel_teeth", "", true],
+  ["worm_starts", "", true], ["reduction_ratio", "", false],
+  ["lead_angle_deg", "°", false], ["pressure_angle_deg", "°", true],
+  ["friction_coefficient", "", true], ["backlash_limit_deg", "angle", true],
+  ["shim_thickness_mm", "mm", true], ["shim_step_mm", "mm", true],
+  ["shim_model", "", true], ["rated_torque_nm", "N·m", true],
+  ["clamping_force_capacity_n", "N", true], ["worm_length_mm", "mm", true],
+  ["thermal_expansion_per_k", "1/K", true],
 ];
 
-function driveValue(value, unitText) {
+function unitOf(name) {
+  return angleUnit(state.axes[name]?.drive.wheel_pitch_radius_mm);
+}
+
+function driveValue(value, unitText, U) {
   if (value === null || value === undefined) return "–";
-  if (unitText === "angle") return fmtAngle(value);
+  if (unitText === "angle") return esc(U.angle(value));
   if (typeof value === "number") {
     const text = Math.abs(value) < 1e-3 && value !== 0 ? value.toExponential(2)
-      : Number.isInteger(value) ? value.toLocaleString() : value.toFixed(value < 10 ? 3 : 1);
-    return `${text}${unitText ? ` ${unitText}` : ""}`;
+      : Number.isInteger(value) ? num(value, 0) : num(value, value < 10 ? 3 : 1);
+    return esc(`${text}${unitText ? ` ${unitText}` : ""}`);
   }
-  return esc(value);
+  return esc(t(`drive.${value}`) === `drive.${value}` ? value : t(`drive.${value}`));
 }
 
 function renderDrive() {
   const names = Object.keys(state.axes).sort();
-  const head = `<thead><tr><th scope="col">Parameter</th>${names.map((n) => `<th scope="col" class="num">Axis ${esc(n)}</th>`).join("")}</tr></thead>`;
-  const rows = DRIVE_ROWS.map(([key, label, u]) =>
-    `<tr><th scope="row">${esc(label)}</th>${names.map((n) => `<td class="num">${driveValue(state.axes[n].drive[key], u)}</td>`).join("")}</tr>`,
+  const head = `<thead><tr><th scope="col">${esc(t("drive.parameter"))}</th>${names.map((n) =>
+    `<th scope="col" class="num">${esc(t("head.axis", { axis: n }))}
+      <button type="button" class="secondary small" data-edit-drive="${esc(n)}">${esc(t("drive.edit"))}</button></th>`).join("")}</tr></thead>`;
+  const rows = DRIVE_ROWS.map(([key, u]) =>
+    `<tr data-field="${key}"><th scope="row">${esc(t(`drive.${key}`))}</th>${names.map((n) => {
+      const axis = state.axes[n];
+      const isDefault = (axis.drive.default_fields || []).includes(key);
+      return `<td class="num">${driveValue(axis.drive[key], u, unitOf(n))}${isDefault
+        ? ` <span class="default-tag" data-default="${key}" title="${esc(t("drive.default.title"))}">${esc(t("drive.default"))}</span>` : ""}</td>`;
+    }).join("")}</tr>`,
   ).join("");
   document.getElementById("drive").innerHTML = head + `<tbody>${rows}</tbody>`;
+  for (const button of document.querySelectorAll("[data-edit-drive]")) {
+    button.addEventListener("click", () => openDriveForm(button.dataset.editDrive));
+  }
+}
+
+function openDriveForm(name) {
+  if (!apiKey()) {
+    askForKey(t("drive.needs_key"));
+    return;
+  }
+  state.editing = name;
+  const axis = state.axes[name];
+  const U = unitOf(name);
+  const form = document.getElementById("drive-form");
+  const fields = DRIVE_ROWS.filter(([, , editable]) => editable).map(([key, u]) => {
+    const isDefault = (axis.drive.default_fields || []).includes(key);
+    const label = `${t(`drive.${key}`)}${u === "angle" ? ` (${U.name})` : u ? ` (${u})` : ""}`;
+    const tag = isDefault ? ` <span class="default-tag">${esc(t("drive.default"))}</span>` : "";
+    if (key === "shim_model") {
+      return `<div class="field"><label for="drive-${key}">${esc(label)}${tag}</label>
+        <select id="drive-${key}" name="${key}">${["axial_pitch", "lead_angle"].map((m) =>
+          `<option value="${m}"${axis.drive[key] === m ? " selected" : ""}>${esc(t(`drive.${m}`))}</option>`).join("")}</select></div>`;
+    }
+    // A default pitch radius stays blank (the server derives it); its value is the placeholder.
+    const derived = key === "wheel_pitch_radius_mm" && axis.drive.wheel_pitch_radius_is_default;
+    const value = derived ? "" : u === "angle" ? U.value(axis.drive[key]) : axis.drive[key];
+    const step = key === "worm_starts" || key === "wheel_teeth" ? "1" : "any";
+    return `<div class="field"><label for="drive-${key}">${esc(label)}${tag}</label>
+      <input id="drive-${key}" name="${key}" type="number" step="${step}" value="${esc(value)}"
+        ${derived ? `placeholder="${esc(num(axis.drive[key], 3))}"` : ""}></div>`;
+  }).join("");
+  form.innerHTML = `<h3>${esc(t("drive.edit_title", { axis: name }))}</h3>
+    <p class="sub">${esc(t("drive.edit_help"))}</p>
+    <div class="stack">${fields}</div>
+    <div class="actions"><button type="submit" class="primary">${esc(t("drive.save"))}</button>
+      <button type="button" class="secondary" id="drive-cancel">${esc(t("common.cancel"))}</button></div>
+    <div class="form-msg" id="drive-msg" role="status" aria-live="polite"></div>`;
+  form.classList.remove("hidden");
+  form.querySelector("#drive-cancel").addEventListener("click", () => {
+    form.classList.add("hidden");
+    state.editing = null;
+  });
+  form.querySelector("input, select").focus();
+}
+
+async function submitDrive(event) {
+  event.preventDefault();
+  const name = state.editing;
+  if (!name) return;
+  const form = event.target;
+  const U = unitOf(name);
+  const body = {};
+  for (const [key, u] of DRIVE_ROWS.filter(([, , editable]) => editable)) {
+    const el = form.querySelector(`[name="${key}"]`);
+    const raw = el.value.trim();
+    if (raw === "") continue; // left out: the server's default
+    if (key === "shim_model") body[key] = raw;
+    else body[key] = u === "angle" ? U.fromUnit(Number(raw)) : Number(raw);
+  }
+  const msg = form.querySelector("#drive-msg");
+  try {
+    await api(`/api/v1/heads/${enc(serial)}/axes/${enc(name)}/drive`, { method: "PUT", body });
+    msg.className = "form-msg success";
+    msg.textContent = t("drive.saved", { axis: name });
+    state.editing = null;
+    form.classList.add("hidden");
+    await refreshAll();
+    renderDrive();
+    document.getElementById("drive-status").textContent = t("drive.saved", { axis: name });
+  } catch (error) {
+    msg.className = "form-msg error";
+    msg.textContent = t("drive.not_saved", { error: describeError(error) });
+  }
 }
 
 function axisCardHtml(axis) {
   const href = `/heads/${enc(serial)}/axes/${enc(axis.name)}`;
+  const U = unitOf(axis.name);
   return `<section class="panel axis-card" data-axis="${esc(axis.name)}" aria-labelledby="axis-${esc(axis.name)}-title">
-    <header><h2 id="axis-${esc(axis.name)}-title">Axis ${esc(axis.name)}</h2>${chipHtml(axis.status)}</header>
+    <header><h2 id="axis-${esc(axis.name)}-title">${esc(t("head.axis", { axis: axis.name }))}</h2>
+      <div class="chips">${chipHtml(axis.status)}${axis.stale ? staleChipHtml(axis.last_measured_at) : ""}</div></header>
     <div class="stats">
-      <div><span class="label">Backlash now</span><span class="big">${fmtAngle(axis.backlash_deg)}</span>
-        <span class="span">limit ${fmtAngle(axis.limit_deg)}</span></div>
-      <div><span class="label">Growth</span><span>${fmtGrowthPerMonth(axis.growth_deg_per_day)}</span></div>
-      <div><span class="label">Next adjustment</span>${axis.status === "overdue" ? '<span class="bad-text">now</span>' : dueHtml(axis.due_p10, axis.due_p50, axis.due_p90)}</div>
-      <div><span class="label">Last reading</span><span>${fmtDate(axis.last_measured_at)}</span>
-        <span class="span">${fmtRelative(axis.last_measured_at)} · ${axis.n_readings} readings</span></div>
+      <div><span class="label">${esc(t("head.backlash_now"))}</span><span class="big">${backlashHtml(axis, U)}</span>
+        <span class="span">${esc(t("head.limit", { limit: U.angle(axis.limit_deg) }))}</span></div>
+      <div><span class="label">${esc(t("head.growth"))}</span><span>${growthHtml(axis, U)}</span></div>
+      <div><span class="label">${esc(t("head.next"))}</span>${dueHtml(axis)}</div>
+      <div><span class="label">${esc(t("head.last"))}</span><span>${axis.last_measured_at ? fmtDate(axis.last_measured_at) : esc(t("fleet.never"))}</span>
+        <span class="span">${esc(fmtRelative(axis.last_measured_at))} · ${esc(t("head.n_readings", { n: axis.n_readings }))}</span></div>
     </div>
     <div class="chart small" id="trend-${esc(axis.name)}" role="img"
-         aria-label="Backlash trend of axis ${esc(axis.name)}: readings, smoothed estimate and limit"></div>
-    <p><a href="${href}">Open axis ${esc(axis.name)}: full trend, forecast and shim recommendation →</a></p>
+         aria-label="${esc(t("head.trend_aria", { axis: axis.name }))}"></div>
+    <p><a href="${href}">${esc(t("head.open_axis", { axis: axis.name }))}</a></p>
   </section>`;
 }
 
@@ -71,45 +163,49 @@ async function drawTrend(name) {
   const h = state.histories[name];
   const el = document.getElementById(`trend-${name}`);
   if (!h || !el) return;
-  const k = unitScale();
+  const U = unitOf(name);
+  const k = U.scale;
   const s = h.smoothed;
   const lower = s.backlash_deg.map((v, i) => (v - 2 * s.sigma_deg[i]) * k);
   const upper = s.backlash_deg.map((v, i) => (v + 2 * s.sigma_deg[i]) * k);
   const band = bandXY(s.t, lower, upper);
-  const t = h.readings.t;
-  const ends = [t[0], h.fan ? h.fan.t[h.fan.t.length - 1] : t[t.length - 1]];
+  const t0 = h.readings.t;
+  const ends = [t0[0], h.fan ? h.fan.t[h.fan.t.length - 1] : t0[t0.length - 1]];
   const traces = [
     { ...band, type: "scatter", mode: "lines", fill: "toself", fillcolor: "rgba(31,95,139,0.15)",
       line: { width: 0 }, hoverinfo: "skip", name: "±2σ" },
-    { x: t, y: h.readings.backlash_deg.map((v) => v * k), type: "scatter", mode: "markers",
+    { x: t0, y: h.readings.backlash_deg.map((v) => v * k), type: "scatter", mode: "markers",
       marker: { size: 4, color: "#5b6775", symbol: h.readings.outlier.map((o) => (o ? "circle-open" : "circle")) },
-      name: "readings", hovertemplate: `%{x|%d %b %Y}: %{y:.4g}${unitLabel()}<extra></extra>` },
+      name: t("trend.readings"), hovertemplate: `%{x|%d %b %Y}: %{y:.4g}${U.label}<extra></extra>` },
     { x: s.t, y: s.backlash_deg.map((v) => v * k), type: "scatter", mode: "lines",
-      line: { color: "#1f5f8b", width: 2 }, name: "estimate", hoverinfo: "skip" },
+      line: { color: "#1f5f8b", width: 2 }, name: t("trend.estimate"), hoverinfo: "skip" },
     { x: ends, y: [h.limit_deg * k, h.limit_deg * k], type: "scatter", mode: "lines",
-      line: { color: "#b3261e", dash: "dash", width: 1.5 }, name: "limit", hoverinfo: "skip" },
+      line: { color: "#b3261e", dash: "dash", width: 1.5 }, name: t("trend.limit"), hoverinfo: "skip" },
   ];
   if (h.fan) {
     traces.push({ x: h.fan.t, y: h.fan.p50_deg.map((v) => v * k), type: "scatter", mode: "lines",
-      line: { color: "#1f5f8b", dash: "dot", width: 1.5 }, name: "forecast P50", hoverinfo: "skip" });
+      line: { color: "#1f5f8b", dash: "dot", width: 1.5 }, name: t("trend.p50"), hoverinfo: "skip" });
   }
   await Plotly.react(el, traces, layout({
     showlegend: false, margin: { l: 50, r: 8, t: 6, b: 28 },
-    yaxis: { title: { text: unitLabel() }, rangemode: "tozero" },
+    yaxis: { title: { text: U.label.trim() }, rangemode: "tozero" },
   }), { ...PLOT_CONFIG, displayModeBar: false });
 }
 
 function renderAdjustments(items) {
   const body = document.getElementById("adjustments");
   if (!items.length) {
-    body.innerHTML = '<tr><td colspan="6" class="muted">No adjustments recorded.</td></tr>';
+    body.innerHTML = `<tr><td colspan="6" class="muted">${esc(t("head.no_adjustments"))}</td></tr>`;
     return;
   }
-  body.innerHTML = items.slice(0, 12).map((a) => `<tr>
-      <td class="nowrap">${fmtDateTime(a.performed_at)}</td><td>${esc(a.axis)}</td>
+  body.innerHTML = items.slice(0, 12).map((a) => {
+    const U = unitOf(a.axis);
+    return `<tr>
+      <td>${fmtDateTime(a.performed_at)}</td><td>${esc(a.axis)}</td>
       <td class="num">${fmtMm(a.shim_change_mm, { signed: true })}</td>
-      <td class="num">${fmtAngle(a.backlash_before_deg)}</td><td class="num">${fmtAngle(a.backlash_after_deg)}</td>
-      <td>${esc(a.technician || "")}</td></tr>`).join("");
+      <td class="num">${esc(U.angle(a.backlash_before_deg))}</td><td class="num">${esc(U.angle(a.backlash_after_deg))}</td>
+      <td class="wrap">${esc(a.technician || "")}</td></tr>`;
+  }).join("");
 }
 
 let adjustments = [];
@@ -126,7 +222,21 @@ async function loadAdjustments() {
 
 async function refreshAlerts() {
   await refreshAlertList(document.getElementById("alerts"), state.alertsAvailable,
-    { serial }, { withAxis: true, onChange: refreshAll });
+    { serial }, { withAxis: true, onChange: refreshAll, unitFor: (a) => unitOf(a.axis),
+      actions: jobActions, onItems: (items) => { state.alerts = items; } });
+}
+
+async function refreshJobs() {
+  const section = document.getElementById("jobs-section");
+  section.classList.toggle("hidden", !state.jobsAvailable);
+  if (!state.jobsAvailable) return;
+  const body = document.getElementById("jobs");
+  try {
+    const page = await loadJobs({ serial, status: "open" });
+    renderJobs(body, page.items, { withAxis: true, unitFor: unitOf, onChange: refreshAll });
+  } catch (error) {
+    body.innerHTML = `<p class="muted">${esc(describeError(error))}</p>`;
+  }
 }
 
 async function refreshAll() {
@@ -138,15 +248,33 @@ async function refreshAll() {
   document.getElementById("head-sub").textContent =
     [head.name, head.machine, head.site].filter(Boolean).join(" · ");
   renderAxes();
-  await Promise.all([refreshAlerts(), ...Object.keys(state.histories).map(drawTrend)]);
+  await Promise.all([refreshAlerts(), refreshJobs(), ...Object.keys(state.histories).map(drawTrend)]);
+  if (adjustments.length || Object.keys(state.histories).length) await loadAdjustments();
+}
+
+/** No such head (or it failed to load): say so, and leave no panel on "Loading…". */
+function showNotFound(message) {
+  showBanner(message);
+  document.getElementById("head-title").textContent = t("head.not_found_title");
+  for (const section of document.querySelectorAll("main section, main .grid2")) section.classList.add("hidden");
+  document.getElementById("head-sub").innerHTML = `<a href="/">${esc(t("head.back_to_fleet"))}</a>`;
 }
 
 async function main() {
   document.title = `${serial} · Shimcast`;
   const headPromise = api(`/api/v1/heads/${enc(serial)}`);
-  const shell = initShell({ crumbs: [{ label: "Fleet", href: "/" }, { label: serial }] });
+  headPromise.catch(() => {}); // awaited below; a 404 is handled there
+  const shell = initShell({ crumbs: [{ label: t("fleet.title"), href: "/" }, { label: serial }] });
+  document.getElementById("drive-form").addEventListener("submit", submitDrive);
+  bindMakeJob(document.getElementById("alerts"), {
+    serial,
+    alertById: (id) => state.alerts.find((a) => a.id === id),
+    axisByName: (name) => state.axes[name],
+    onChange: refreshAll,
+  });
   try {
     state.alertsAvailable = Boolean((await features()).alerts);
+    state.jobsAvailable = await jobsAvailable();
     await headPromise;
     await refreshAll();
     const names = Object.keys(state.axes);
@@ -157,13 +285,16 @@ async function main() {
     renderDrive();
     await Promise.all([...names.map(drawTrend), loadAdjustments()]);
   } catch (error) {
-    showBanner(error.status === 404 ? `No head with serial ${serial}.` : `Could not load the head: ${describeError(error)}`);
+    showNotFound(error.status === 404 ? t("head.not_found", { serial })
+      : t("head.load_failed", { error: describeError(error) }));
   }
   await shell;
   window.addEventListener("shimcast:unit", () => {
+    if (!state.head) return;
     renderAxes();
     renderDrive();
     renderAdjustments(adjustments);
+    refreshAlerts();
     Object.keys(state.histories).forEach(drawTrend);
   });
   onAlertEvent(({ alert }) => {

@@ -1,21 +1,88 @@
 // plotly.js is loaded async (from /vendor) so that data requests start while it parses.
+import { lang, locale } from "./i18n.js";
 
-export function plotlyReady() {
-  if (window.Plotly) return Promise.resolve(window.Plotly);
-  const script = document.getElementById("plotly-js");
-  return new Promise((resolve, reject) => {
-    script.addEventListener("load", () => resolve(window.Plotly));
-    script.addEventListener("error", () => reject(new Error("plotly.js did not load")));
+const DAY_MS = 86_400_000;
+
+/** Month and day names of the viewer's locale from Intl, as a Plotly locale (axis ticks, hover). */
+function registerLocale(Plotly) {
+  const l = locale();
+  const names = (options, count, make) =>
+    Array.from({ length: count }, (_, i) => new Intl.DateTimeFormat(l, options).format(make(i)));
+  const month = (i) => new Date(2026, i, 15);
+  const day = (i) => new Date(2026, 0, 4 + i); // 4 Jan 2026 is a Sunday
+  Plotly.register({
+    moduleType: "locale",
+    name: lang(),
+    dictionary: {},
+    format: {
+      days: names({ weekday: "long" }, 7, day),
+      shortDays: names({ weekday: "short" }, 7, day),
+      months: names({ month: "long" }, 12, month),
+      shortMonths: names({ month: "short" }, 12, month),
+      date: "%x",
+      time: "%X",
+      dateTime: "%x, %X",
+      periods: ["AM", "PM"],
+      decimal: separators()[0],
+      thousands: separators()[1],
+      grouping: [3],
+      currency: ["", ""],
+      // Tick label patterns: day before month where the language puts it there.
+      year: "%Y",
+      month: "%b %Y",
+      dayMonth: lang() === "de" ? "%-d. %b" : "%b %-d",
+      dayMonthYear: lang() === "de" ? "%-d. %b %Y" : "%b %-d, %Y",
+    },
   });
+}
+
+let ready = null;
+export function plotlyReady() {
+  if (!ready) {
+    ready = (window.Plotly ? Promise.resolve(window.Plotly) : new Promise((resolve, reject) => {
+      const script = document.getElementById("plotly-js");
+      script.addEventListener("load", () => resolve(window.Plotly));
+      script.addEventListener("error", () => reject(new Error("plotly.js did not load")));
+    })).then((Plotly) => {
+      registerLocale(Plotly);
+      return Plotly;
+    });
+  }
+  return ready;
 }
 
 export const PLOT_CONFIG = {
   displaylogo: false,
   responsive: true,
+  locale: lang(),
   modeBarButtonsToRemove: ["select2d", "lasso2d", "autoScale2d"],
 };
 
+/** Decimal and thousands separators of the viewer's locale, as Plotly's ``separators``. */
+function separators() {
+  const parts = new Intl.NumberFormat(locale()).formatToParts(12345.6);
+  const decimal = parts.find((p) => p.type === "decimal")?.value || ".";
+  const group = parts.find((p) => p.type === "group")?.value || ",";
+  return `${decimal}${group}`;
+}
+
+/**
+ * A date x axis over ``times`` that spans at least ``minDays``: a single day of data otherwise
+ * autoranges to milliseconds and the ticks read "23:59:59.9995".
+ */
+export function dateRange(times, minDays = 2) {
+  const ms = times.map((x) => Date.parse(x)).filter(Number.isFinite);
+  if (!ms.length) return { type: "date" };
+  const lo = Math.min(...ms);
+  const hi = Math.max(...ms);
+  if (hi - lo >= minDays * DAY_MS) return { type: "date" };
+  const mid = (lo + hi) / 2;
+  const half = (minDays * DAY_MS) / 2;
+  return { type: "date", range: [new Date(mid - half).toISOString(), new Date(mid + half).toISOString()] };
+}
+
 export const BASE_LAYOUT = {
+  separators: separators(),
   font: { family: "system-ui, -apple-system, Segoe UI, Roboto, Arial, sans-serif", size: 12, color: "#1d2733" },
   paper_bgcolor: "#ffffff",
   plot_bgcolor: "#ffffff",

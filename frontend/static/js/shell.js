@@ -1,6 +1,7 @@
 // The page frame: breadcrumbs, unit switch, sign-in dialog, alert badge and the live alert stream.
 import { api, apiKey, authHeaders, features, onUnauthorised, setApiKey } from "./api.js";
-import { esc, setUnit, unit } from "./format.js";
+import { UNITS, esc, setUnit, unit } from "./format.js";
+import { LANGUAGES, lang, setLang, t, translatePage } from "./i18n.js";
 
 const alertListeners = [];
 
@@ -37,33 +38,36 @@ function headerHtml(crumbs) {
     .join("");
   return `
     <a class="brand" href="/">SHIMCAST</a>
-    <nav aria-label="Breadcrumb"><ol>${items}</ol></nav>
+    <nav aria-label="${esc(t("shell.breadcrumb"))}"><ol>${items}</ol></nav>
     <div class="tools">
       <a class="badge-link alert-badge hidden" id="alert-badge" href="/?alerts=1"
-         aria-live="polite" title="Firing alerts across the fleet">
-        Alerts <span class="count" data-testid="alert-badge-count">0</span>
+         aria-live="polite" title="${esc(t("shell.alerts.title"))}">
+        ${esc(t("shell.alerts"))} <span class="count" data-testid="alert-badge-count">0</span>
       </a>
-      <div class="unit-switch" role="group" aria-label="Angle unit">
-        <button type="button" data-unit="deg">deg</button>
-        <button type="button" data-unit="arcsec">arcsec</button>
+      <div class="unit-switch" role="group" aria-label="${esc(t("shell.unit"))}">
+        ${UNITS.map((u) => `<button type="button" data-unit="${u}" title="${esc(t(`unit.${u}.title`))}">${esc(t(`unit.${u}.button`))}</button>`).join("")}
       </div>
+      <label class="lang-switch"><span class="visually-hidden">${esc(t("shell.language"))}</span>
+        <select id="lang-select">${Object.entries(LANGUAGES).map(([code, name]) =>
+          `<option value="${code}"${code === lang() ? " selected" : ""}>${esc(name)}</option>`).join("")}</select></label>
       <button type="button" id="signin-button"></button>
     </div>`;
 }
 
-const dialogHtml = `
+function dialogHtml() {
+  return `
   <form method="dialog" id="signin-form">
-    <h2 id="signin-title">Sign in with an API key</h2>
-    <p class="sub" id="signin-why">Writes (adjustments, uploads, acknowledging alerts) need a key
-      with the right scope. The key stays in this browser tab only (sessionStorage).</p>
-    <label for="signin-key">API key</label>
+    <h2 id="signin-title">${esc(t("signin.title"))}</h2>
+    <p class="sub" id="signin-why">${esc(t("signin.why"))}</p>
+    <label for="signin-key">${esc(t("signin.key"))}</label>
     <input id="signin-key" type="password" autocomplete="off" spellcheck="false"
            placeholder="sck_…" required>
     <div class="actions">
-      <button type="button" class="secondary" id="signin-cancel">Cancel</button>
-      <button type="submit" class="primary">Use key</button>
+      <button type="button" class="secondary" id="signin-cancel">${esc(t("common.cancel"))}</button>
+      <button type="submit" class="primary">${esc(t("signin.use"))}</button>
     </div>
   </form>`;
+}
 
 let dialog;
 
@@ -77,8 +81,9 @@ export function askForKey(reason) {
 function renderSignIn() {
   const button = document.getElementById("signin-button");
   const signedIn = Boolean(apiKey());
-  button.textContent = signedIn ? "Sign out" : "Sign in";
-  button.title = signedIn ? "Forget the API key of this tab" : "Paste an API key";
+  button.textContent = signedIn ? t("signin.out") : t("signin.in");
+  button.dataset.signedIn = signedIn ? "1" : "0";
+  button.title = signedIn ? t("signin.out.title") : t("signin.in.title");
 }
 
 function renderUnit() {
@@ -96,7 +101,7 @@ async function refreshBadge() {
     const count = badge.querySelector(".count");
     count.textContent = String(page.total);
     count.classList.toggle("firing", page.total > 0);
-    badge.setAttribute("aria-label", `${page.total} firing alerts`);
+    badge.setAttribute("aria-label", t("shell.alerts.n", { n: page.total }));
     badge.classList.remove("hidden");
   } catch {
     // A reader without a key sees no badge; the page itself says what needs a key.
@@ -171,11 +176,14 @@ async function streamEvents() {
 
 /** Draw the header; resolves to the server's optional features ({alerts, events}). */
 export async function initShell({ crumbs }) {
+  translatePage();
+  document.querySelector(".skip")?.replaceChildren(t("shell.skip"));
   const header = document.querySelector("header.top");
   header.innerHTML = headerHtml(crumbs);
+  document.getElementById("lang-select").addEventListener("change", (e) => setLang(e.target.value));
   dialog = document.createElement("dialog");
   dialog.setAttribute("aria-labelledby", "signin-title");
-  dialog.innerHTML = dialogHtml;
+  dialog.innerHTML = dialogHtml();
   document.body.append(dialog);
   dialog.querySelector("#signin-cancel").addEventListener("click", () => dialog.close());
   dialog.querySelector("#signin-form").addEventListener("submit", () => {
@@ -194,10 +202,10 @@ export async function initShell({ crumbs }) {
   window.addEventListener("shimcast:key", renderSignIn);
   onUnauthorised((method) => {
     if (method === "GET") {
-      showBanner("Reading needs an API key on this server: sign in.");
-      askForKey("This server does not allow reading without a key. Paste a key with read scope.");
+      showBanner(t("signin.read_needs_key"));
+      askForKey(t("signin.read_why"));
     } else {
-      askForKey("This action needs a key with the right scope.");
+      askForKey(t("signin.write_why"));
     }
   });
   renderSignIn();

@@ -1,0 +1,209 @@
+// Maintenance jobs on the head and axis pages: make one from an alert (one click), plan one,
+// list the open ones, reschedule, cancel, and complete one with the adjustment made.
+import { api, apiKey, describeError, enc, features } from "./api.js";
+import { angleUnit, esc, fmtDate, fmtMm } from "./format.js";
+import { t } from "./i18n.js";
+import { askForKey } from "./shell.js";
+
+let available = false;
+/** Whether this server has the jobs API (asked once, like the alerts API). */
+export async function jobsAvailable() {
+  available = Boolean((await features()).jobs);
+  return available;
+}
+
+export async function loadJobs(query) {
+  const params = new URLSearchParams({ limit: "100", ...query });
+  return api(`/api/v1/jobs?${params}`);
+}
+
+/** The date a job made from an alert is planned for: the axis's P50 if still ahead, else tomorrow. */
+export function plannedFromAlert(alert, axis) {
+  const tomorrow = Date.now() + 86_400_000;
+  const p50 = (alert.details && alert.details.due_p50) || (axis && axis.due_p50);
+  const ms = p50 ? Math.max(Date.parse(p50), tomorrow) : tomorrow;
+  return new Date(ms).toISOString();
+}
+
+/** The "make a job" button for an open alert (HTML); empty without the jobs API. */
+export function jobActions(alert) {
+  if (!available || alert.status === "resolved") return "";
+  return `<button type="button" class="secondary" data-make-job="${alert.id}" data-axis="${esc(alert.axis)}"
+    aria-label="${esc(t("jobs.make_for", { rule: t(`rule.${alert.rule}`) }))}">${esc(t("jobs.make"))}</button>`;
+}
+
+/** One click on "make a job" in ``list``: POST the job for the alert's axis, then ``onChange``. */
+export function bindMakeJob(list, { serial, alertById, axisByName, onChange }) {
+  list.addEventListener("click", async (event) => {
+    const button = event.target.closest("button[data-make-job]");
+    if (!button) return;
+    if (!apiKey()) {
+      askForKey(t("jobs.needs_key"));
+      return;
+    }
+    const alert = alertById(Number(button.dataset.makeJob));
+    const axisName = button.dataset.axis;
+    button.disabled = true;
+    try {
+      const job = await api(`/api/v1/heads/${enc(serial)}/axes/${enc(axisName)}/jobs`, {
+        method: "POST",
+        body: { planned_for: plannedFromAlert(alert || {}, axisByName(axisName)), alert_id: Number(button.dataset.makeJob) },
+      });
+      button.replaceWith(Object.assign(document.createElement("span"), {
+        className: "form-msg success", textContent: t("jobs.made", { when: fmtDate(job.planned_for) }),
+      }));
+      onChange?.();
+    } catch (error) {
+      button.disabled = false;
+      button.insertAdjacentHTML("afterend", `<span class="form-msg error" role="alert">${esc(describeError(error))}</span>`);
+    }
+  });
+}
+
+function localDate(iso) {
+  const d = new Date(iso);
+  const pad = (n) => String(n).padStart(2, "0");
+  return `${d.getFullYear()}-${pad(d.getMonth() + 1)}-${pad(d.getDate())}`;
+}
+
+function localNow() {
+  const d = new Date();
+  const pad = (n) => String(n).padStart(2, "0");
+  return `${localDate(d.toISOString())}T${pad(d.getHours())}:${pad(d.getMinutes())}`;
+}
+
+function recommendationText(rec) {
+  if (!rec || rec.shim_new_mm === undefined) return "";
+  return t("jobs.rec", { now: fmtMm(rec.shim_now_mm), next: fmtMm(rec.shim_new_mm) });
+}
+
+function shimChange(rec) {
+  if (!rec) return null;
+  if (Number.isFinite(rec.shim_change_mm)) return rec.shim_change_mm;
+  return Number.isFinite(rec.shim_new_mm) && Number.isFinite(rec.shim_now_mm) ? rec.shim_new_mm - rec.shim_now_mm : null;
+}
+
+/**
+ * Draw the open jobs into ``container`` (a panel body) with reschedule / cancel / complete.
+ * ``unitFor(axisName)`` gives the display unit for the complete form's backlash fields.
+ */
+export function renderJobs(container, items, { withAxis = false, unitFor, onChange }) {
+  if (!items.length) {
+    container.innerHTML = `<p class="muted">${esc(t("jobs.none"))}</p>`;
+    return;
+  }
+  container.innerHTML = `<ul class="jobs">${items.map((j) => `
+    <li data-job-id="${j.id}" data-status="${esc(j.status)}" data-late="${j.late ? "1" : "0"}">
+      <div class="job-head"><b>${withAxis ? `${esc(t("head.axis", { axis: j.axis }))} · ` : ""}${esc(t("jobs.planned_for", { when: fmtDate(j.planned_for) }))}</b>
+        ${j.late ? `<span class="chip sev-critical" title="${esc(t("jobs.late.title"))}">${esc(t("jobs.late"))}</span>` : ""}
+        <span class="span">${esc([j.assignee, j.note].filter(Boolean).join(" · "))}</span></div>
+      <div class="span">${esc(recommendationText(j.recommendation))}</div>
+      <div class="job-actions">
+        <label class="nowrap">${esc(t("jobs.move_to"))} <input type="date" data-move="${j.id}" value="${localDate(j.planned_for)}"></label>
+        <button type="button" class="secondary" data-reschedule="${j.id}">${esc(t("jobs.reschedule"))}</button>
+        <button type="button" class="secondary" data-cancel="${j.id}">${esc(t("jobs.cancel"))}</button>
+        <button type="button" class="primary" data-complete="${j.id}">${esc(t("jobs.complete"))}</button>
+      </div>
+      <form class="stack hidden" data-complete-form="${j.id}" novalidate></form>
+      <div class="form-msg" data-job-msg="${j.id}" role="status" aria-live="polite"></div>
+    </li>`).join("")}</ul>`;
+  const byId = new Map(items.map((j) => [String(j.id), j]));
+  const msg = (id, text, kind) => {
+    const el = container.querySelector(`[data-job-msg="${id}"]`);
+    el.textContent = text;
+    el.className = `form-msg ${kind}`;
+  };
+  const guarded = async (id, fn) => {
+    if (!apiKey()) {
+      askForKey(t("jobs.needs_key"));
+      return;
+    }
+    try {
+      await fn();
+      onChange?.();
+    } catch (error) {
+      msg(id, describeError(error), "error");
+    }
+  };
+  for (const b of container.querySelectorAll("[data-reschedule]")) {
+    b.addEventListener("click", () => guarded(b.dataset.reschedule, async () => {
+      const day = container.querySelector(`[data-move="${b.dataset.reschedule}"]`).value;
+      if (!day) throw new Error(t("jobs.pick_date"));
+      await api(`/api/v1/jobs/${b.dataset.reschedule}`, { method: "PATCH", body: { planned_for: new Date(`${day}T08:00`).toISOString() } });
+    }));
+  }
+  for (const b of container.querySelectorAll("[data-cancel]")) {
+    b.addEventListener("click", () => guarded(b.dataset.cancel, () =>
+      api(`/api/v1/jobs/${b.dataset.cancel}`, { method: "PATCH", body: { status: "cancelled" } })));
+  }
+  for (const b of container.querySelectorAll("[data-complete]")) {
+    b.addEventListener("click", () => {
+      const job = byId.get(b.dataset.complete);
+      const form = container.querySelector(`[data-complete-form="${job.id}"]`);
+      const U = unitFor ? unitFor(job.axis) : angleUnit(null);
+      const change = shimChange(job.recommendation);
+      const before = job.recommendation ? U.value(job.recommendation.backlash_deg) : null;
+      form.innerHTML = `
+        <div class="field"><label for="jc-at-${job.id}">${esc(t("adj.at"))}</label>
+          <input id="jc-at-${job.id}" name="at" type="datetime-local" value="${localNow()}" required></div>
+        <div class="field"><label for="jc-shim-${job.id}">${esc(t("adj.shim"))}</label>
+          <input id="jc-shim-${job.id}" name="shim" type="number" step="0.001" value="${change === null ? "" : change.toFixed(3)}" required></div>
+        <div class="field"><label for="jc-before-${job.id}">${esc(t("adj.before", { unit: U.name }))}</label>
+          <input id="jc-before-${job.id}" name="before" type="number" step="any" min="0" value="${before ?? ""}"></div>
+        <div class="field"><label for="jc-after-${job.id}">${esc(t("adj.after", { unit: U.name }))}</label>
+          <input id="jc-after-${job.id}" name="after" type="number" step="any" min="0"></div>
+        <div class="field"><label for="jc-tech-${job.id}">${esc(t("adj.tech"))}</label>
+          <input id="jc-tech-${job.id}" name="tech" type="text" maxlength="200" value="${esc(job.assignee || "")}"></div>
+        <div class="field full"><label for="jc-note-${job.id}">${esc(t("adj.note"))}</label>
+          <textarea id="jc-note-${job.id}" name="note" rows="2" maxlength="4000"></textarea></div>
+        <div class="full"><button type="submit" class="primary">${esc(t("jobs.complete_submit"))}</button></div>`;
+      form.classList.remove("hidden");
+      form.onsubmit = (event) => {
+        event.preventDefault();
+        guarded(job.id, async () => {
+          const f = form.elements;
+          const shim = Number(f.shim.value);
+          if (f.shim.value.trim() === "" || !Number.isFinite(shim)) throw new Error(t("adj.bad_shim"));
+          const body = { performed_at: new Date(f.at.value).toISOString(), shim_change_mm: shim };
+          if (f.before.value.trim()) body.backlash_before_deg = U.fromUnit(Number(f.before.value));
+          if (f.after.value.trim()) body.backlash_after_deg = U.fromUnit(Number(f.after.value));
+          if (f.tech.value.trim()) body.technician = f.tech.value.trim();
+          if (f.note.value.trim()) body.note = f.note.value.trim();
+          await api(`/api/v1/jobs/${job.id}/complete`, { method: "POST", body });
+        });
+      };
+      form.querySelector("input").focus();
+    });
+  }
+}
+
+/** The "plan a job" form of the axis page (POST …/jobs). */
+export function bindPlanForm(form, { base, onChange }) {
+  form.addEventListener("submit", async (event) => {
+    event.preventDefault();
+    const out = form.querySelector(".form-msg");
+    if (!apiKey()) {
+      askForKey(t("jobs.needs_key"));
+      return;
+    }
+    const f = form.elements;
+    if (!f.day.value) {
+      out.className = "form-msg error";
+      out.textContent = t("jobs.pick_date");
+      return;
+    }
+    const body = { planned_for: new Date(`${f.day.value}T08:00`).toISOString() };
+    if (f.assignee.value.trim()) body.assignee = f.assignee.value.trim();
+    if (f.note.value.trim()) body.note = f.note.value.trim();
+    try {
+      const job = await api(`${base}/jobs`, { method: "POST", body });
+      out.className = "form-msg success";
+      out.textContent = t("jobs.made", { when: fmtDate(job.planned_for) });
+      form.reset();
+      onChange?.();
+    } catch (error) {
+      out.className = "form-msg error";
+      out.textContent = describeError(error);
+    }
+  });
+}

@@ -211,7 +211,8 @@ def test_unit_switch_scales_and_persists(tab, server):
     assert "µm" in page.locator(".axis-card[data-axis=A] .big").inner_text()
     assert "µm" in page.locator("#drive tr[data-field=backlash_limit_deg]").inner_text()
     page.click('.unit-switch button[data-unit="arcsec"]')
-    page.wait_for_function("document.querySelector('.axis-card[data-axis=A] .big').textContent.includes('″')")
+    big = "document.querySelector('.axis-card[data-axis=A] .big').textContent"
+    page.wait_for_function(f"{big}.includes('″')")
     assert tab.errors == []
 
 

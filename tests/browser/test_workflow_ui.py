@@ -1,0 +1,313 @@
+"""The dashboard's language, units, stale data, drive editing, layouts and the job loop."""
+
+import re
+from datetime import UTC, datetime, timedelta
+
+import pytest
+from conftest import Tab
+from test_dashboard import post_readings_above_limit
+
+pytestmark = pytest.mark.browser
+
+
+def make_head(server, serial: str, **fields) -> None:
+    response = server.api("POST", "/api/v1/heads", "admin", json={"serial": serial, **fields})
+    assert response.status_code == 201, response.text
+
+
+def post_readings(server, serial: str, axis: str, days_ago: list[float], value=0.002) -> None:
+    now = datetime.now(UTC)
+    rows = [
+        {
+            "measured_at": (now - timedelta(days=d)).isoformat(),
+            "backlash_deg": value + 0.00001 * i,
+            "method": "laser_interferometer",
+        }
+        for i, d in enumerate(days_ago)
+    ]
+    path = f"/api/v1/heads/{serial}/axes/{axis}/backlash"
+    response = server.api("POST", path, "ingest", json={"measurements": rows})
+    assert response.status_code == 201, response.text
+
+
+def test_catalog_is_complete_in_english_and_german(tab):
+    tab.open("/")
+    problems = tab.page.evaluate(
+        """async () => {
+          const { MESSAGES } = await import('/static/js/messages.js');
+          const holes = (m) => JSON.stringify(m).match(/\\{\\w+\\}/g)?.sort().join() || '';
+          const out = [];
+          const [en, de] = [MESSAGES.en, MESSAGES.de];
+          for (const k of Object.keys(en)) {
+            if (!(k in de)) out.push(`de lacks ${k}`);
+            else if (holes(en[k]) !== holes(de[k])) out.push(`placeholders differ: ${k}`);
+            else if (typeof en[k] !== typeof de[k]) out.push(`plural shape differs: ${k}`);
+          }
+          for (const k of Object.keys(de)) if (!(k in en)) out.push(`en lacks ${k}`);
+          return out;
+        }"""
+    )
+    assert problems == []
+    # Every key the static pages name exists (a missing key would show as its name).
+    for path in ("/", "/heads/DSH-0001", "/heads/DSH-0001/axes/A"):
+        tab.open(path)
+        shown = tab.page.evaluate(
+            "[...document.querySelectorAll('[data-i18n]')]"
+            ".map(e => [e.dataset.i18n, e.textContent])"
+        )
+        assert shown and all(text != key for key, text in shown), path
+    assert tab.errors == []
+
+
+def test_language_switch_and_locale_formats(chromium, server):
+    context = chromium.new_context(viewport={"width": 1366, "height": 900}, locale="en-US")
+    try:
+        tab = Tab(context.new_page(), server.base_url)
+        tab.open("/heads/DSH-0001")
+        page = tab.page
+        assert page.locator("#drive-title").inner_text() == "Drive data"
+        assert re.search(r"\d{1,2}:\d{2} [AP]M", page.locator("#adjustments").inner_text())
+        with page.expect_navigation():
+            page.select_option("#lang-select", "de")
+        page.wait_for_function("document.body.dataset.ready === '1'")
+        assert page.evaluate("document.documentElement.lang") == "de"
+        assert page.locator("#drive-title").inner_text() == "Antriebsdaten"
+        assert page.locator(".axis-card[data-axis=A] h2").inner_text() == "Achse A"
+        when = page.locator("#adjustments tr td").first.inner_text()
+        assert re.search(r"\d{2}\.\d{2}\.\d{4}, \d{2}:\d{2}$", when), when  # 24-hour clock
+        assert "AM" not in page.locator("#adjustments").inner_text()
+        # Numbers with a decimal comma; charts get the locale's separators.
+        assert "," in page.locator(".axis-card[data-axis=A] .big").inner_text()
+        assert page.evaluate("document.getElementById('trend-A').layout.separators") == ",."
+        tab.open("/")
+        assert page.locator("h1").inner_text() == "Flotte"
+        assert page.locator("#f-status option[value=plan]").inner_text() == "planen"
+        assert page.locator("#signin-button").inner_text() == "Anmelden"
+        assert tab.errors == []
+    finally:
+        context.close()
+
+
+def test_stale_chip_and_filter(tab, server):
+    make_head(server, "STALE-1", site="Torino")
+    post_readings(server, "STALE-1", "A", [70, 60, 50, 45])
+    post_readings(server, "STALE-1", "C", [10, 5, 1])
+    heads = server.get("/api/v1/heads?limit=100")["items"]
+    stale = {h["serial"] for h in heads if h["stale"]}
+    assert "STALE-1" in stale
+    tab.open("/")
+    page = tab.page
+    row = page.locator("#fleet-body tr[data-serial='STALE-1'][data-axis='A']")
+    assert row.locator("[data-testid=stale-chip]").inner_text() == "stale"
+    row_c = page.locator("#fleet-body tr[data-serial='STALE-1'][data-axis='C']")
+    assert row_c.locator("[data-testid=stale-chip]").count() == 0
+    page.check("#f-stale")
+    shown = page.eval_on_selector_all(
+        "#fleet-body tr.head-first", "rows => rows.map(r => r.dataset.serial)"
+    )
+    assert set(shown) == stale
+    assert "stale=1" in page.url
+    tab.open("/heads/STALE-1")
+    assert page.locator(".axis-card[data-axis=A] [data-testid=stale-chip]").count() == 1
+    assert page.locator(".axis-card[data-axis=C] [data-testid=stale-chip]").count() == 0
+    tab.open("/heads/STALE-1/axes/A")
+    assert page.locator("#axis-title [data-testid=stale-chip]").count() == 1
+    assert tab.errors == []
+
+
+def test_every_dash_says_why(tab, server):
+    make_head(server, "NEW-1")
+    post_readings(server, "NEW-1", "A", [3])  # one reading: no estimate yet
+    tab.open("/")
+    page = tab.page
+    reasons = {
+        "no_growth": "why.no_growth",
+        "beyond_horizon": "why.beyond_horizon",
+        "insufficient_data": "why.no_estimate",
+        None: "why.no_estimate",
+    }
+    for head in server.get("/api/v1/heads?limit=100")["items"]:
+        for axis in head["axes"]:
+            row = page.locator(
+                f"#fleet-body tr[data-serial='{head['serial']}'][data-axis='{axis['name']}']"
+            )
+            cells = row.locator("td").all_inner_texts()
+            # No bare dash anywhere in the row.
+            assert not any(c.strip() == "–" for c in cells), (head["serial"], cells)
+            if axis["status"] != "overdue" and not axis["due_p50"]:
+                why = row.locator(".why").first.get_attribute("data-why")
+                assert why == reasons[axis["due_reason"]]
+            elif axis["due_p50"] and not axis["due_p90"] and axis["status"] != "overdue":
+                assert row.locator("[data-why='why.no_band']").count() == 1
+    new_row = page.locator("#fleet-body tr[data-serial='NEW-1'][data-axis='A']")
+    assert "no estimate yet" in new_row.inner_text()
+    assert tab.errors == []
+
+
+def test_drive_edit_marks_defaults_and_clears_the_shim_warning(tab, server):
+    make_head(server, "DRV-1")
+    post_readings(server, "DRV-1", "A", [40, 30, 20, 10, 1])
+    tab.open("/heads/DRV-1/axes/A")
+    page = tab.page
+    warnings = page.eval_on_selector_all(
+        "#shim-body [data-default-warning]", "els => els.map(e => e.dataset.defaultWarning)"
+    )
+    assert sorted(warnings) == ["shim_thickness_mm", "wheel_pitch_radius_mm"]
+    tab.open("/heads/DRV-1")
+    drive_a = "#drive tr[data-field={}] td:nth-child(2) .default-tag"
+    assert page.locator(drive_a.format("shim_thickness_mm")).count() == 1
+    page.click("[data-edit-drive=A]")  # no key yet: asks for one
+    assert page.locator("dialog[open]").count() == 1
+    page.click("#signin-cancel")
+    tab.sign_in(server.keys["maintain"])
+    page.click("[data-edit-drive=A]")
+    assert page.input_value("#drive-wheel_pitch_radius_mm") == ""  # derived: left blank
+    page.fill("#drive-shim_thickness_mm", "2.5")
+    page.fill("#drive-wheel_pitch_radius_mm", "120")
+    page.click("#drive-form button[type=submit]")
+    page.wait_for_function("document.getElementById('drive-status').textContent.length > 0")
+    drive = server.get("/api/v1/heads/DRV-1/axes/A")["drive"]
+    assert drive["shim_thickness_mm"] == 2.5 and drive["wheel_pitch_radius_mm"] == 120
+    assert drive["lead_mm"] == 10  # untouched fields kept their values
+    assert not {"shim_thickness_mm", "wheel_pitch_radius_mm"} & set(drive["default_fields"])
+    assert page.locator(drive_a.format("shim_thickness_mm")).count() == 0
+    assert page.locator(drive_a.format("lead_mm")).count() == 1
+    assert "2.500 mm" in page.locator("#drive tr[data-field=shim_thickness_mm]").inner_text()
+    # A bad value is refused with the field named, and nothing changes.
+    page.click("[data-edit-drive=A]")
+    page.fill("#drive-lead_mm", "-3")
+    page.click("#drive-form button[type=submit]")
+    page.wait_for_selector("#drive-msg.error")
+    assert "lead_mm" in page.locator("#drive-msg").inner_text()
+    assert server.get("/api/v1/heads/DRV-1/axes/A")["drive"]["lead_mm"] == 10
+    tab.open("/heads/DRV-1/axes/A")
+    assert page.locator("#shim-body [data-default-warning]").count() == 0
+    assert all("422" in e for e in tab.errors)  # the refused save is the only console error
+
+
+@pytest.mark.parametrize("width", [768, 1366])
+def test_no_horizontal_scroll(chromium, server, width):
+    """Long alert notes and every page, including not-found ones, stay inside the viewport."""
+    serial = f"WIDE-{width}"
+    make_head(server, serial, name="A head whose name is long enough to wrap " * 3)
+    post_readings(server, serial, "A", [60, 40, 20, 10, 5])
+    post_readings_above_limit(server, serial, "A", 0.012)
+    alerts = server.get(f"/api/v1/alerts?serial={serial}&status=firing")["items"]
+    assert alerts
+    note = "x" * 600  # one unbreakable word
+    ack_path = f"/api/v1/alerts/{alerts[0]['id']}/ack"
+    ack = server.api("POST", ack_path, "maintain", json={"note": note})
+    assert ack.status_code == 200, ack.text
+    context = chromium.new_context(viewport={"width": width, "height": 1024})
+    try:
+        tab = Tab(context.new_page(), server.base_url)
+        for path in (
+            "/",
+            f"/heads/{serial}",
+            f"/heads/{serial}/axes/A",
+            "/heads/DSH-0001",
+            "/heads/DSH-0001/axes/A",
+        ):
+            tab.open(path)
+            wide = tab.page.evaluate("document.scrollingElement.scrollWidth")
+            assert wide <= tab.page.evaluate("innerWidth"), f"{path} is {wide} px at {width}"
+        assert tab.errors == []
+    finally:
+        context.close()
+
+
+def test_not_found_pages_say_so(tab, server):
+    page = tab.page
+    for path, text in (
+        ("/heads/NOPE", "No head with serial NOPE."),
+        ("/heads/DSH-0001/axes/B", "No axis B on head DSH-0001."),
+    ):
+        tab.open(path)
+        assert page.locator("#banner").inner_text() == text
+        assert page.locator("text=Loading…").filter(visible=True).count() == 0
+    # The 404s themselves are the only console errors.
+    assert all("404" in e for e in tab.errors)
+
+
+def test_friction_ticks_with_one_day_of_current(tab, server):
+    make_head(server, "CUR-1")
+    post_readings(server, "CUR-1", "A", [30, 20, 10, 2])
+    start = datetime.now(UTC).timestamp() - 6 * 3600
+    n = 3000
+    body = {
+        "t": [start + i * 5.0 for i in range(n)],
+        "current_a": [1.5 + 0.01 * (i % 7) for i in range(n)],
+        "position_deg": [0.25 * i for i in range(n)],
+        "velocity_deg_s": [2.5] * n,
+    }
+    response = server.api("POST", "/api/v1/heads/CUR-1/axes/A/current", "ingest", json=body)
+    assert response.status_code == 201, response.text
+    tab.open("/heads/CUR-1/axes/A")
+    page = tab.page
+    assert page.locator("#friction-section").is_visible()
+    ticks = page.eval_on_selector_all("#friction .xtick text", "ts => ts.map(t => t.textContent)")
+    assert ticks and not any(re.search(r"\d{2}:\d{2}:\d{2}\.\d", t) for t in ticks), ticks
+    span_ms = page.evaluate(
+        "(() => { const r = document.getElementById('friction').layout.xaxis.range;"
+        " return Date.parse(r[1]) - Date.parse(r[0]); })()"
+    )
+    assert span_ms >= 2 * 86_400_000
+    assert tab.errors == []
+
+
+def test_toolbar_clears_the_due_label_and_presets_keep_the_forecast(tab, server):
+    history = server.get("/api/v1/heads/DSH-0001/axes/A/history")
+    assert history["forecast"]["due"]["p50"], "the demo axis should have a due date"
+    tab.open("/heads/DSH-0001/axes/A")
+    page = tab.page
+    page.hover("#trend .nsewdrag")
+    page.wait_for_selector("#trend .modebar", state="visible")
+
+    def rect(selector):
+        return page.eval_on_selector(
+            selector,
+            "e => { const r = e.getBoundingClientRect();"
+            " return [r.left, r.top, r.right, r.bottom]; }",
+        )
+
+    bar = rect("#trend .modebar")
+    label = rect("#trend .annotation")
+    apart = label[2] <= bar[0] or label[0] >= bar[2] or label[3] <= bar[1] or label[1] >= bar[3]
+    assert apart, (bar, label)
+    page.click("[data-range='3m']")
+    page.wait_for_function("document.getElementById('trend').layout.xaxis.autorange === false")
+    lo, hi = page.evaluate("document.getElementById('trend').layout.xaxis.range")
+    now = datetime.now(UTC)
+    assert abs((now - datetime.fromisoformat(lo)).days - 91) <= 1
+    fan_end = datetime.fromisoformat(history["fan"]["t"][-1])
+    assert datetime.fromisoformat(hi) >= fan_end  # the forecast stays in view
+    page.click("[data-range='all']")
+    page.wait_for_function("document.getElementById('trend').layout.xaxis.autorange === true")
+    assert page.locator("[data-range='all']").get_attribute("aria-pressed") == "true"
+    assert tab.errors == []
+
+
+def test_compare_overlays_the_other_axis_and_other_heads(tab, server):
+    tab.open("/heads/DSH-0001/axes/A")
+    page = tab.page
+    options = page.eval_on_selector_all("#compare option", "os => os.map(o => o.value)")
+    assert "DSH-0001/C" in options and "DSH-0002/A" in options
+    page.select_option("#compare", "DSH-0001/C")
+    page.wait_for_function(
+        "document.getElementById('trend').data.some(t => t.meta === 'compare:DSH-0001/C')"
+    )
+    other = server.get("/api/v1/heads/DSH-0001/axes/C/history?max_points=1500")
+    traces = page.evaluate(
+        "document.getElementById('trend').data.filter(t => t.meta === 'compare:DSH-0001/C')"
+        ".map(t => t.y.length)"
+    )
+    assert traces == [len(other["smoothed"]["t"]), len(other["readings"]["t"])]
+    page.select_option("#compare", "DSH-0002/A")
+    page.wait_for_function(
+        "document.getElementById('trend').data.some(t => t.meta === 'compare:DSH-0002/A')"
+    )
+    page.select_option("#compare", "")
+    page.wait_for_function(
+        "!document.getElementById('trend').data.some(t => String(t.meta).startsWith('compare:'))"
+    )
+    assert tab.errors == []

@@ -311,3 +311,53 @@ def test_compare_overlays_the_other_axis_and_other_heads(tab, server):
         "!document.getElementById('trend').data.some(t => String(t.meta).startsWith('compare:'))"
     )
     assert tab.errors == []
+
+
+def test_job_loop_alert_to_job_to_adjustment(tab, server):
+    """Alert → one-click job → fleet chart marker → complete → adjustment stored, alert resolved."""
+    if not server.get("/dashboard/features.json").get("jobs"):
+        pytest.skip("this server has no jobs API")
+    serial = "JOB-1"
+    make_head(server, serial, site="Augsburg")
+    post_readings(server, serial, "A", [90, 60, 30, 10])
+    post_readings_above_limit(server, serial, "A", 0.012)
+    firing = server.get(f"/api/v1/alerts?serial={serial}&axis=A&status=firing")["items"]
+    assert firing
+    alert = firing[0]
+    adjustments = f"/api/v1/heads/{serial}/axes/A/adjustments"
+    before = server.get(adjustments)["total"]
+    tab.open(f"/heads/{serial}/axes/A")
+    page = tab.page
+    tab.sign_in(server.keys["maintain"])
+    page.click(f'#alerts li[data-alert-id="{alert["id"]}"] button[data-make-job]')
+    page.wait_for_selector("#jobs li[data-job-id]")
+    jobs = server.get(f"/api/v1/jobs?serial={serial}&status=open")["items"]
+    assert len(jobs) == 1 and jobs[0]["alert_id"] == alert["id"]
+    job = jobs[0]
+    # The fleet chart shows the job on the axis's row.
+    tab.open("/")
+    marker = page.evaluate(
+        "document.getElementById('timeline').data.find(t => t.name === 'planned job')?.y"
+    )
+    assert marker and f"{serial} A" in marker
+    # Complete it on the axis page with the recommended shim change.
+    tab.open(f"/heads/{serial}/axes/A")
+    page.click(f'#jobs button[data-complete="{job["id"]}"]')
+    form = f'#jobs form[data-complete-form="{job["id"]}"]'
+    shim = page.input_value(f"{form} [name=shim]")
+    assert shim != ""
+    page.fill(f"{form} [name=after]", "2.5")  # arc-seconds
+    page.fill(f"{form} [name=tech]", "Browser Test")
+    page.click(f"{form} button[type=submit]")
+    page.wait_for_function(
+        "document.querySelectorAll('#jobs li[data-job-id]').length === 0", timeout=10_000
+    )
+    done = server.get(f"/api/v1/jobs/{job['id']}")
+    assert done["status"] == "done" and done["adjustment_id"]
+    stored = server.get(adjustments)
+    assert stored["total"] == before + 1
+    assert stored["items"][0]["shim_change_mm"] == pytest.approx(float(shim))
+    assert stored["items"][0]["backlash_after_deg"] == pytest.approx(2.5 / 3600)
+    assert server.get(f"/api/v1/alerts/{alert['id']}")["status"] == "resolved"
+    page.wait_for_selector(f'#alerts li[data-alert-id="{alert["id"]}"][data-status="resolved"]')
+    assert tab.errors == []

@@ -383,7 +383,7 @@ async function refreshJobs() {
   const body = document.getElementById("jobs");
   try {
     const page = await loadJobs({ serial, axis: axisName, status: "open" });
-    renderJobs(body, page.items, { unitFor: U, onChange: refreshAfterWrite });
+    renderJobs(body, page.items, { unitFor: U, onChange: refreshAfterWrite, serial });
   } catch (error) {
     body.innerHTML = `<p class="muted">${esc(describeError(error))}</p>`;
   }

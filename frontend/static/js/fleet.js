@@ -1,5 +1,5 @@
 // Fleet page: every head's A and C axes, filters, sort, and the next 12 months' due dates.
-import { api, describeError } from "./api.js";
+import { api, describeError, features } from "./api.js";
 import {
   DAY_MS, STATUS_COLOR, STATUS_RANK, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
   fmtDate, fmtRelative, fmtShort, growthHtml, num, staleChipHtml,
@@ -149,7 +149,8 @@ function renderSites() {
 function chartRows(heads, now) {
   const end = now + HORIZON_DAYS * DAY_MS;
   const jobsByAxis = new Map();
-  for (const job of state.jobs) {
+  // The soonest open job of each axis.
+  for (const job of [...state.jobs].sort((a, b) => Date.parse(a.planned_for) - Date.parse(b.planned_for))) {
     const key = `${job.serial} ${job.axis}`;
     if (!jobsByAxis.has(key)) jobsByAxis.set(key, job);
   }
@@ -210,7 +211,8 @@ async function renderTimeline() {
   ];
   const withJob = rows.filter((r) => r.job);
   if (withJob.length) {
-    const late = (r) => r.axis.due_p90 && Date.parse(r.job.planned_for) > Date.parse(r.axis.due_p90);
+    // The server flags an open job planned after the axis's P90 (`late`).
+    const late = (r) => Boolean(r.job.late);
     traces.push({ type: "scatter", mode: "markers", name: t("fleet.chart.job"),
       x: withJob.map((r) => clip(Date.parse(r.job.planned_for))), y: withJob.map((r) => r.key),
       customdata: withJob.map((r) => `${esc(r.key)}: ${esc(t("jobs.planned_for", { when: fmtDate(r.job.planned_for) }))}${late(r) ? `<br><b>${esc(t("fleet.chart.job_late"))}</b>` : ""}`),
@@ -305,11 +307,14 @@ function onAlert({ alert }) {
 async function main() {
   readUrl();
   const headsPromise = loadHeads();
+  const jobsPromise = features().then((f) => (f.jobs ? api("/api/v1/jobs?status=open&limit=1000") : null))
+    .catch(() => null);
   document.title = `${t("fleet.title")} · Shimcast`;
   initShell({ crumbs: [{ label: t("fleet.title") }] });
   bindFilters();
   try {
     state.heads = await headsPromise;
+    state.jobs = (await jobsPromise)?.items || [];
   } catch (error) {
     showBanner(t("fleet.load_failed", { error: describeError(error) }));
     markReady();

@@ -233,7 +233,7 @@ async function refreshJobs() {
   const body = document.getElementById("jobs");
   try {
     const page = await loadJobs({ serial, status: "open" });
-    renderJobs(body, page.items, { withAxis: true, unitFor: unitOf, onChange: refreshAll });
+    renderJobs(body, page.items, { withAxis: true, unitFor: unitOf, onChange: refreshAll, serial });
   } catch (error) {
     body.innerHTML = `<p class="muted">${esc(describeError(error))}</p>`;
   }

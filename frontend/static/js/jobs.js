@@ -87,12 +87,14 @@ function shimChange(rec) {
  * Draw the open jobs into ``container`` (a panel body) with reschedule / cancel / complete.
  * ``unitFor(axisName)`` gives the display unit for the complete form's backlash fields.
  */
-export function renderJobs(container, items, { withAxis = false, unitFor, onChange }) {
+export function renderJobs(container, items, { withAxis = false, unitFor, onChange, serial }) {
+  const feed = serial
+    ? `<p class="sub"><a href="/api/v1/jobs.ics?serial=${enc(serial)}" data-testid="jobs-ics">${esc(t("jobs.ics"))}</a></p>` : "";
   if (!items.length) {
-    container.innerHTML = `<p class="muted">${esc(t("jobs.none"))}</p>`;
+    container.innerHTML = `<p class="muted">${esc(t("jobs.none"))}</p>${feed}`;
     return;
   }
-  container.innerHTML = `<ul class="jobs">${items.map((j) => `
+  container.innerHTML = `${feed}<ul class="jobs">${items.map((j) => `
     <li data-job-id="${j.id}" data-status="${esc(j.status)}" data-late="${j.late ? "1" : "0"}">
       <div class="job-head"><b>${withAxis ? `${esc(t("head.axis", { axis: j.axis }))} · ` : ""}${esc(t("jobs.planned_for", { when: fmtDate(j.planned_for) }))}</b>
         ${j.late ? `<span class="chip sev-critical" title="${esc(t("jobs.late.title"))}">${esc(t("jobs.late"))}</span>` : ""}

@@ -322,6 +322,7 @@ const en = {
   "jobs.day": "Planned for",
   "jobs.assignee": "Assignee",
   "jobs.plan_submit": "Plan job",
+  "jobs.ics": "Subscribe to this head's open jobs (iCalendar, for Outlook or Thunderbird)",
 
   "adj.title": "Record an adjustment",
   "adj.at": "Performed at",
@@ -706,6 +707,7 @@ const de = {
   "jobs.day": "Geplant für",
   "jobs.assignee": "Zuständig",
   "jobs.plan_submit": "Auftrag planen",
+  "jobs.ics": "Offene Aufträge dieses Kopfs abonnieren (iCalendar, für Outlook oder Thunderbird)",
 
   "adj.title": "Justierung erfassen",
   "adj.at": "Durchgeführt am",

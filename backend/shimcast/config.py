@@ -30,6 +30,13 @@ class Settings(BaseSettings):
         default="json", description="`shimcast serve` logs one JSON object a line, or text."
     )
     log_level: Literal["debug", "info", "warning", "error"] = "info"
+    public_base_url: str = Field(
+        default="http://127.0.0.1:8000",
+        description="Where people reach the dashboard: links in webhooks, e-mail and calendars.",
+    )
+    job_duration_min: int = Field(
+        default=120, ge=5, le=24 * 60, description="Length of a job in the iCalendar feed."
+    )
     tune_interval_s: float = Field(
         default=86_400.0,
         ge=0,

@@ -17,6 +17,7 @@ from shimcast.database import make_engine, make_sessionmaker
 from shimcast.estimates.jobs import tune_periodically
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
+from shimcast.jobs.router import router as jobs_router
 from shimcast.measurements.router import router as measurements_router
 from shimcast.observability.metrics import instrument_pool, mark_process_dead
 from shimcast.observability.requests import RequestContextMiddleware
@@ -69,6 +70,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         measurements_router,
         estimates_router,
         alerts_router,
+        jobs_router,
         calc_router,
         sources_router,
         metrics_router,

@@ -11,6 +11,7 @@ from shimcast.auth.models import ApiKey
 from shimcast.database import Base
 from shimcast.estimates.models import AxisEstimate, FilterTuning
 from shimcast.fleet.models import Axis, Head
+from shimcast.jobs.models import MaintenanceJob
 from shimcast.measurements.models import (
     BacklashMeasurement,
     CurrentDay,
@@ -32,6 +33,7 @@ __all__ = [
     "CurrentDay",
     "FilterTuning",
     "Head",
+    "MaintenanceJob",
     "PositioningRun",
     "ShimAdjustment",
     "Source",

@@ -39,6 +39,25 @@ PastTime = Annotated[AwareDatetime, BeforeValidator(_iso_text), AfterValidator(_
 """An ISO 8601 time with a zone, from 2000 on and at most a day ahead of the server clock,
 normalised to UTC."""
 
+PLAN_HORIZON = timedelta(days=10 * 366)
+"""How far ahead work may be planned: further is a typing error, not a plan."""
+
+
+def _in_plan_range(value: datetime) -> datetime:
+    try:
+        value = value.astimezone(UTC)
+    except OverflowError:
+        raise ValueError("lies outside the representable range") from None
+    if value < EARLIEST:
+        raise ValueError("lies before 2000-01-01")
+    if value - datetime.now(UTC) > PLAN_HORIZON:
+        raise ValueError("lies more than ten years ahead")
+    return value
+
+
+PlanTime = Annotated[AwareDatetime, BeforeValidator(_iso_text), AfterValidator(_in_plan_range)]
+"""An ISO 8601 time with a zone for planned work: from 2000 to ten years ahead, in UTC."""
+
 MAX_ID = 2**31 - 1
 """Ids and offsets above this cannot exist (32-bit keys); they are rejected before any query."""
 

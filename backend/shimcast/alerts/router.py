@@ -21,7 +21,7 @@ from shimcast.alerts.schemas import (
     WebhookIn,
     WebhookOut,
 )
-from shimcast.auth.dependencies import bearer, require_scope
+from shimcast.auth.dependencies import authorise, bearer, require_scope
 from shimcast.auth.models import ApiKey
 from shimcast.database import get_session
 from shimcast.schemas import Id, Offset, Page
@@ -114,7 +114,8 @@ def get_deliveries(
 def _authorise_read(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:
     # A short session of its own: a stream lives for hours and must not pin a pooled connection.
     with request.app.state.sessionmaker() as session:
-        require_scope("read")(request, credentials, session)
+        raw_key = credentials.credentials if credentials is not None else None
+        authorise(request, raw_key, "read", session)
 
 
 @router.get(

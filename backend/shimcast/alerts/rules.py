@@ -18,6 +18,10 @@ RULE_SEVERITY = {
     "stale_data": "warning",
 }
 RULES = tuple(RULE_SEVERITY)
+ADJUSTMENT_FAMILY = ("adjustment_planned", "adjustment_due", "limit_exceeded")
+"""One condition of rising urgency: the backlash heads for, nears, then passes the limit."""
+ANSWERED_BY_ADJUSTMENT = (*ADJUSTMENT_FAMILY, "abnormal_jump", "over_preload")
+"""Rules a shim adjustment is the answer to; a completed job resolves their open alerts."""
 
 
 @dataclass(frozen=True)

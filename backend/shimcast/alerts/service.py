@@ -281,11 +281,34 @@ def apply_findings(
                 alert.summary = finding.summary
                 alert.updated_at = now
         elif alert is not None:
-            alert.status = "resolved"
-            alert.resolved_at = now
-            alert.updated_at = now
-            alert.details = {**(alert.details or {}), "resolution": finding.reason}
-            _emit(session, axis, alert, "alert.resolved", now)
+            _resolve(session, axis, alert, finding.reason, now)
+
+
+def _resolve(session: Session, axis: Axis, alert: Alert, reason: str, now: datetime) -> None:
+    alert.status = "resolved"
+    alert.resolved_at = now
+    alert.updated_at = now
+    alert.details = {**(alert.details or {}), "resolution": reason}
+    _emit(session, axis, alert, "alert.resolved", now)
+
+
+def resolve_answered(session: Session, axis: Axis, reason: str) -> list[int]:
+    """Resolve the axis's open alerts an adjustment answers (``rules.ANSWERED_BY_ADJUSTMENT``),
+    in the caller's transaction. Returns their ids.
+
+    Called before the adjustment is stored: the evaluation that follows it fires a new alert if
+    the condition still holds after the work, so nothing the estimate says is hidden.
+    """
+    _lock_axis(session, axis)
+    now = utcnow()
+    answered = [
+        alert
+        for alert in _open_alerts(session, axis.id).values()
+        if alert.rule in rules.ANSWERED_BY_ADJUSTMENT
+    ]
+    for alert in answered:
+        _resolve(session, axis, alert, reason, now)
+    return sorted(alert.id for alert in answered)
 
 
 def on_estimate_changed(session: Session, axis, estimate) -> None:

@@ -1,43 +1,69 @@
-"""``require_scope``: the FastAPI dependency every route declares."""
+"""``require_scope``: the FastAPI dependency every route declares.
+
+The scope is declared through ``Security`` so OpenAPI lists it in each operation's ``security``
+(OpenAPI 3.1 allows role names for bearer schemes). Ranked scopes: ``auth.service.grants``.
+"""
 
 from collections.abc import Callable
 
-from fastapi import Depends, HTTPException, Request, status
-from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from fastapi import Depends, HTTPException, Request, Security, status
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer, SecurityScopes
 from sqlalchemy.orm import Session
 
 from shimcast.auth.models import ApiKey
 from shimcast.auth.service import find_key, grants
 from shimcast.database import get_session
 
-bearer = HTTPBearer(auto_error=False)
+bearer = HTTPBearer(
+    auto_error=False,
+    scheme_name="bearer",
+    description="`Authorization: Bearer <key>`; keys come from `shimcast keys create`.",
+)
+HOW_TO_SEND = "send the key as 'Authorization: Bearer <key>'"
+
+
+def authorise(request: Request, raw_key: str | None, scope: str, session: Session) -> ApiKey | None:
+    """The key of the request if it grants ``scope``; None for public read. 401/403 otherwise."""
+    if raw_key is None:
+        if scope == "read" and request.app.state.settings.public_read:
+            return None
+        header = request.headers.get("authorization")
+        detail = "missing API key; " + HOW_TO_SEND
+        if header:  # a key without the scheme, or another scheme: say how it is sent
+            detail = "the Authorization header is not a bearer token; " + HOW_TO_SEND
+        raise HTTPException(
+            status.HTTP_401_UNAUTHORIZED, detail, headers={"WWW-Authenticate": "Bearer"}
+        )
+    key = find_key(session, raw_key)
+    if key is None:
+        raise HTTPException(
+            status.HTTP_401_UNAUTHORIZED,
+            "unknown API key",
+            headers={"WWW-Authenticate": "Bearer"},
+        )
+    if not grants(key.scope, scope):
+        raise HTTPException(
+            status.HTTP_403_FORBIDDEN, f"this key's scope {key.scope!r} lacks {scope!r}"
+        )
+    return key
+
+
+def _checked(
+    request: Request,
+    security_scopes: SecurityScopes,
+    credentials: HTTPAuthorizationCredentials | None = Security(bearer),
+    session: Session = Depends(get_session),
+) -> ApiKey | None:
+    (scope,) = security_scopes.scopes
+    raw_key = credentials.credentials if credentials is not None else None
+    return authorise(request, raw_key, scope, session)
 
 
 def require_scope(scope: str) -> Callable[..., ApiKey | None]:
-    def dependency(
-        request: Request,
-        credentials: HTTPAuthorizationCredentials | None = Depends(bearer),
-        session: Session = Depends(get_session),
-    ) -> ApiKey | None:
-        if credentials is None:
-            if scope == "read" and request.app.state.settings.public_read:
-                return None
-            raise HTTPException(
-                status.HTTP_401_UNAUTHORIZED,
-                "missing API key",
-                headers={"WWW-Authenticate": "Bearer"},
-            )
-        key = find_key(session, credentials.credentials)
-        if key is None:
-            raise HTTPException(
-                status.HTTP_401_UNAUTHORIZED,
-                "unknown API key",
-                headers={"WWW-Authenticate": "Bearer"},
-            )
-        if not grants(key.scope, scope):
-            raise HTTPException(
-                status.HTTP_403_FORBIDDEN, f"this key's scope {key.scope!r} lacks {scope!r}"
-            )
+    """A dependency granting ``scope``: ``Depends(require_scope("maintain"))``."""
+
+    def dependency(key: ApiKey | None = Security(_checked, scopes=[scope])) -> ApiKey | None:
         return key
 
+    dependency.__name__ = f"require_{scope}"
     return dependency

@@ -2,7 +2,7 @@
 
 from datetime import datetime
 
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from shimcast.fleet.schemas import AxisStatus
 
@@ -41,6 +41,10 @@ class ShimOut(BaseModel):
     shim_now_mm: float
     shim_new_mm: float
     shim_new_conservative_mm: float
+    shim_change_mm: float = Field(
+        description="shim_new_mm − shim_now_mm, the sign of adjustments: negative = thinner shim"
+    )
+    shim_change_conservative_mm: float
     step_mm: float
     tangential_force_n: float
     axial_force_n: float

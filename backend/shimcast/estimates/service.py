@@ -504,6 +504,7 @@ def shim_view(session: Session, axis: Axis) -> dict:
             f"At the axis's typical {operating_c:.1f} °C the worm is {growth_mm * 1000:.1f} µm "
             f"longer than at 20 °C (ΔL = α·L0·ΔT); shim at a settled temperature."
         )
+    shim_new_conservative = round_to_step_mm(max(0.0, shim_now - delta_conservative), step)
     if remove == 0.0 and forecast["backlash_deg"] is not None:
         notes.append("Backlash is within the target residual: no shim change needed.")
     return {
@@ -519,7 +520,10 @@ def shim_view(session: Session, axis: Axis) -> dict:
         "shim_delta_conservative_mm": delta_conservative,
         "shim_now_mm": shim_now,
         "shim_new_mm": shim_new,
-        "shim_new_conservative_mm": round_to_step_mm(max(0.0, shim_now - delta_conservative), step),
+        "shim_new_conservative_mm": shim_new_conservative,
+        # The adjustments' sign: negative = thinner; rounded to shed float noise (nm are moot).
+        "shim_change_mm": round(shim_new - shim_now, 9),
+        "shim_change_conservative_mm": round(shim_new_conservative - shim_now, 9),
         "step_mm": step,
         "tangential_force_n": f_t,
         "axial_force_n": f_a,

@@ -298,13 +298,19 @@ def _first_value(*values: float | None) -> float:
     return next((v for v in values if v is not None), math.nan)
 
 
-def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+def record_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+    """Store an adjustment and re-estimate, in the caller's transaction (no commit)."""
     row = ShimAdjustment(axis_id=axis.id, **body.model_dump())
     session.add(row)
     # The shim now in the worm follows the change; the recommendation starts from it.
     axis.shim_thickness_mm = max(0.0, axis.shim_thickness_mm + body.shim_change_mm)
     session.flush()
     estimates.ingest_adjustment(session, axis, row)
+    return row
+
+
+def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+    row = record_adjustment(session, axis, body)
     session.commit()
     return row
 

@@ -1,0 +1,59 @@
+"""Bodies of the jobs domain."""
+
+from datetime import datetime
+from typing import Annotated, Literal
+
+from pydantic import Field, StringConstraints
+
+from shimcast.measurements.schemas import AdjustmentOut
+from shimcast.schemas import MAX_ID, OutModel, PlanTime, StrictModel
+
+JobStatus = Literal["open", "done", "cancelled"]
+Name200 = Annotated[str, StringConstraints(max_length=200)]
+Note = Annotated[str, StringConstraints(max_length=4000)]
+
+
+class JobIn(StrictModel):
+    planned_for: PlanTime
+    assignee: Name200 | None = None
+    note: Note | None = None
+    alert_id: Annotated[int, Field(ge=1, le=MAX_ID)] | None = Field(
+        default=None, description="The alert this job answers (an open alert of the same axis)."
+    )
+
+
+class JobPatch(StrictModel):
+    planned_for: PlanTime | None = None
+    assignee: Name200 | None = None
+    note: Note | None = None
+    status: Literal["cancelled"] | None = Field(
+        default=None, description="Cancel the job; done is reached through …/complete."
+    )
+
+
+class JobOut(OutModel):
+    id: int
+    serial: str
+    axis: str
+    site: str
+    status: JobStatus
+    planned_for: datetime
+    assignee: str | None
+    note: str | None
+    recommendation: dict
+    alert_id: int | None
+    adjustment_id: int | None
+    created_by: str | None
+    created_at: datetime
+    updated_at: datetime
+    completed_at: datetime | None
+    cancelled_at: datetime | None
+    due_p10: datetime | None = Field(description="The axis's P10 due date now.")
+    due_p50: datetime | None
+    due_p90: datetime | None
+    late: bool = Field(description="An open job planned after the axis's P90 due date.")
+
+
+class JobCompleted(JobOut):
+    adjustment: AdjustmentOut
+    resolved_alerts: list[int] = Field(description="Ids of the alerts this job resolved.")

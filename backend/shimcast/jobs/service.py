@@ -1,0 +1,189 @@
+"""Job use cases: plan an adjustment with the recommendation of the day, reschedule or cancel
+it, and complete it — the adjustment is stored through the measurements path and the alerts it
+answers are resolved, in one transaction."""
+
+from datetime import datetime
+
+from fastapi import HTTPException, status
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from shimcast.alerts import service as alerts
+from shimcast.alerts.models import OPEN_STATUSES, Alert
+from shimcast.database import utcnow
+from shimcast.estimates import service as estimates
+from shimcast.estimates.models import AxisEstimate
+from shimcast.fleet.models import Axis, Head
+from shimcast.jobs.models import MaintenanceJob
+from shimcast.jobs.schemas import JobIn, JobPatch
+from shimcast.measurements import service as measurements
+from shimcast.measurements.schemas import AdjustmentIn
+
+
+def _problem(loc: list, msg: str) -> dict:
+    return {"loc": loc, "msg": msg, "type": "value_error"}
+
+
+def recommendation_snapshot(session: Session, axis: Axis, now: datetime) -> dict:
+    """The shim recommendation as ``GET …/shim`` gives it now, plus when it was taken."""
+    view = estimates.shim_view(session, axis)
+    return {**view, "taken_at": now.isoformat().replace("+00:00", "Z")}
+
+
+def create_job(session: Session, axis: Axis, body: JobIn, created_by: str | None) -> int:
+    if body.alert_id is not None:
+        alert = session.get(Alert, body.alert_id)
+        if alert is None or alert.axis_id != axis.id:
+            msg = f"no alert {body.alert_id} on {axis.head.serial} {axis.name}"
+            raise HTTPException(422, [_problem(["body", "alert_id"], msg)])
+        if alert.status not in OPEN_STATUSES:
+            msg = f"alert {body.alert_id} is already resolved"
+            raise HTTPException(422, [_problem(["body", "alert_id"], msg)])
+    now = utcnow()
+    job = MaintenanceJob(
+        axis_id=axis.id,
+        status="open",
+        planned_for=body.planned_for,
+        assignee=body.assignee,
+        note=body.note,
+        recommendation=recommendation_snapshot(session, axis, now),
+        alert_id=body.alert_id,
+        created_by=created_by,
+        created_at=now,
+        updated_at=now,
+        sequence=0,
+    )
+    session.add(job)
+    session.commit()
+    return job.id
+
+
+def _query():
+    e = AxisEstimate
+    return (
+        select(MaintenanceJob, Head.serial, Axis.name, Head.site, e.due_p10, e.due_p50, e.due_p90)
+        .join(Axis, MaintenanceJob.axis_id == Axis.id)
+        .join(Head, Axis.head_id == Head.id)
+        .outerjoin(e, e.axis_id == Axis.id)
+    )
+
+
+def _out(job, serial, axis_name, site, due_p10, due_p50, due_p90) -> dict:
+    late = job.status == "open" and due_p90 is not None and job.planned_for > due_p90
+    return {
+        "id": job.id,
+        "serial": serial,
+        "axis": axis_name,
+        "site": site,
+        "status": job.status,
+        "planned_for": job.planned_for,
+        "assignee": job.assignee,
+        "note": job.note,
+        "recommendation": job.recommendation,
+        "alert_id": job.alert_id,
+        "adjustment_id": job.adjustment_id,
+        "created_by": job.created_by,
+        "created_at": job.created_at,
+        "updated_at": job.updated_at,
+        "completed_at": job.completed_at,
+        "cancelled_at": job.cancelled_at,
+        "due_p10": due_p10,
+        "due_p50": due_p50,
+        "due_p90": due_p90,
+        "late": late,
+        "sequence": job.sequence,
+    }
+
+
+def get_job(session: Session, job_id: int) -> dict:
+    row = session.execute(_query().where(MaintenanceJob.id == job_id)).first()
+    if row is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+    return _out(*row)
+
+
+def list_jobs(
+    session: Session,
+    *,
+    status_filter: str | None,
+    site: str | None,
+    serial: str | None,
+    axis: str | None,
+    limit: int,
+    offset: int,
+) -> tuple[int, list[dict]]:
+    query = _query()
+    if status_filter:
+        query = query.where(MaintenanceJob.status == status_filter)
+    if site:
+        query = query.where(Head.site == site)
+    if serial:
+        query = query.where(Head.serial == serial)
+    if axis:
+        query = query.where(Axis.name == axis)
+    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
+    rows = session.execute(
+        query.order_by(MaintenanceJob.planned_for.desc(), MaintenanceJob.id.desc())
+        .limit(limit)
+        .offset(offset)
+    ).all()
+    return total, [_out(*row) for row in rows]
+
+
+def open_jobs_of_axis(session: Session, axis: Axis) -> list[dict]:
+    rows = session.execute(
+        _query()
+        .where(MaintenanceJob.axis_id == axis.id, MaintenanceJob.status == "open")
+        .order_by(MaintenanceJob.planned_for, MaintenanceJob.id)
+    ).all()
+    return [_out(*row) for row in rows]
+
+
+def _locked_open_job(session: Session, job_id: int) -> MaintenanceJob:
+    job = session.scalar(
+        select(MaintenanceJob).where(MaintenanceJob.id == job_id).with_for_update()
+    )
+    if job is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+    if job.status != "open":
+        session.rollback()
+        raise HTTPException(status.HTTP_409_CONFLICT, f"job {job_id} is already {job.status}")
+    return job
+
+
+def patch_job(session: Session, job_id: int, body: JobPatch) -> None:
+    """Reschedule, reassign, annotate or cancel an open job; a done or cancelled one is 409."""
+    job = _locked_open_job(session, job_id)
+    given = body.model_dump(exclude_unset=True)
+    now = utcnow()
+    for name in ("planned_for", "assignee", "note"):
+        if name in given:
+            if name == "planned_for" and given[name] is None:
+                msg = "a job needs a planned time; cancel it instead"
+                raise HTTPException(422, [_problem(["body", "planned_for"], msg)])
+            setattr(job, name, given[name])
+    if given.get("status") == "cancelled":
+        job.status = "cancelled"
+        job.cancelled_at = now
+    job.updated_at = now
+    job.sequence += 1
+    session.commit()
+
+
+def complete_job(session: Session, job_id: int, body: AdjustmentIn) -> dict:
+    """open → done: resolve the alerts the work answers, store the adjustment (which re-estimates
+    and re-evaluates the rules), link it to the job; one transaction."""
+    job = _locked_open_job(session, job_id)
+    axis = session.get(Axis, job.axis_id)
+    if body.technician is None and job.assignee:
+        body = body.model_copy(update={"technician": job.assignee})
+    resolved = alerts.resolve_answered(session, axis, f"answered by job {job.id}")
+    adjustment = measurements.record_adjustment(session, axis, body)
+    now = utcnow()
+    job.status = "done"
+    job.adjustment_id = adjustment.id
+    job.completed_at = now
+    job.updated_at = now
+    job.sequence += 1
+    session.commit()
+    return {**get_job(session, job.id), "adjustment": adjustment, "resolved_alerts": resolved}

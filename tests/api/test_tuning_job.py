@@ -36,9 +36,11 @@ def test_background_job_refits_noise_levels(db_url):
                 headers=admin,
             )
             assert response.status_code == 201
+        # The job runs every 0.5 s, so a run may fall between the two posts: wait for one that
+        # started after both (it sees all 50 readings).
         deadline = time.monotonic() + 30
         tuning = None
-        while time.monotonic() < deadline and tuning is None:
+        while time.monotonic() < deadline and (tuning is None or tuning.n_readings < 50):
             time.sleep(0.2)
             with app.state.sessionmaker() as session:
                 tuning = session.scalar(select(FilterTuning).order_by(FilterTuning.id.desc()))

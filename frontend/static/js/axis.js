@@ -390,7 +390,8 @@ async function refreshJobs() {
 }
 
 async function refreshAfterWrite() {
-  await Promise.all([refreshAlerts(), refreshJobs(), reloadEstimates()]);
+  // Jobs first: an alert already answered by a job says so instead of offering "make a job".
+  await Promise.all([refreshJobs().then(refreshAlerts), reloadEstimates()]);
 }
 
 // ---------- positioning ----------
@@ -662,7 +663,7 @@ async function main() {
     state.head = await api(`/api/v1/heads/${enc(serial)}`);
     renderHeader();
     renderShim();
-    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshAlerts(), refreshJobs(),
+    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobs().then(refreshAlerts),
       loadCompareOptions()]);
   } catch (error) {
     showNotFound(error.status === 404 ? t("axis.not_found", { serial, axis: axisName })

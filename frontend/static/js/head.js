@@ -248,7 +248,8 @@ async function refreshAll() {
   document.getElementById("head-sub").textContent =
     [head.name, head.machine, head.site].filter(Boolean).join(" · ");
   renderAxes();
-  await Promise.all([refreshAlerts(), refreshJobs(), ...Object.keys(state.histories).map(drawTrend)]);
+  // Jobs first: an alert already answered by a job says so instead of offering "make a job".
+  await Promise.all([refreshJobs().then(refreshAlerts), ...Object.keys(state.histories).map(drawTrend)]);
   if (adjustments.length || Object.keys(state.histories).length) await loadAdjustments();
 }
 

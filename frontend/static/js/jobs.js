@@ -6,6 +6,7 @@ import { t } from "./i18n.js";
 import { askForKey } from "./shell.js";
 
 let available = false;
+const openJobByAlert = new Map(); // alert id -> the open job answering it (from the last list)
 /** Whether this server has the jobs API (asked once, like the alerts API). */
 export async function jobsAvailable() {
   available = Boolean((await features()).jobs);
@@ -28,6 +29,8 @@ export function plannedFromAlert(alert, axis) {
 /** The "make a job" button for an open alert (HTML); empty without the jobs API. */
 export function jobActions(alert) {
   if (!available || alert.status === "resolved") return "";
+  const job = openJobByAlert.get(alert.id);
+  if (job) return `<span class="span" data-job-for="${alert.id}">${esc(t("jobs.answered_by", { when: fmtDate(job.planned_for) }))}</span>`;
   return `<button type="button" class="secondary" data-make-job="${alert.id}" data-axis="${esc(alert.axis)}"
     aria-label="${esc(t("jobs.make_for", { rule: t(`rule.${alert.rule}`) }))}">${esc(t("jobs.make"))}</button>`;
 }
@@ -88,6 +91,8 @@ function shimChange(rec) {
  * ``unitFor(axisName)`` gives the display unit for the complete form's backlash fields.
  */
 export function renderJobs(container, items, { withAxis = false, unitFor, onChange, serial }) {
+  openJobByAlert.clear();
+  for (const j of items) if (j.alert_id && j.status === "open") openJobByAlert.set(j.alert_id, j);
   const feed = serial
     ? `<p class="sub"><a href="/api/v1/jobs.ics?serial=${enc(serial)}" data-testid="jobs-ics">${esc(t("jobs.ics"))}</a></p>` : "";
   if (!items.length) {

@@ -322,6 +322,7 @@ const en = {
   "jobs.day": "Planned for",
   "jobs.assignee": "Assignee",
   "jobs.plan_submit": "Plan job",
+  "jobs.answered_by": "job planned for {when}",
   "jobs.ics": "Subscribe to this head's open jobs (iCalendar, for Outlook or Thunderbird)",
 
   "adj.title": "Record an adjustment",
@@ -707,6 +708,7 @@ const de = {
   "jobs.day": "Geplant für",
   "jobs.assignee": "Zuständig",
   "jobs.plan_submit": "Auftrag planen",
+  "jobs.answered_by": "Auftrag geplant für {when}",
   "jobs.ics": "Offene Aufträge dieses Kopfs abonnieren (iCalendar, für Outlook oder Thunderbird)",
 
   "adj.title": "Justierung erfassen",

@@ -304,9 +304,11 @@ function renderShim() {
   const u = U();
   const change = shimChangeMm(s);
   const learned = s.learned_mm_per_deg !== null && s.learned_mm_per_deg !== undefined;
+  const known = (prefix, value) => (t(`${prefix}.${value}`) === `${prefix}.${value}` ? value : t(`${prefix}.${value}`));
+  const source = known("shim.source", s.sensitivity_source);
   const sensitivity = learned
-    ? t("shim.learned", { value: fmtNumber(s.learned_mm_per_deg, 3), sigma: fmtNumber(s.learned_sigma_mm_per_deg, 3), n: s.learned_n, source: s.sensitivity_source, model: fmtNumber(s.model_mm_per_deg, 3) })
-    : t("shim.model", { value: fmtNumber(s.model_mm_per_deg, 3), model: s.model, source: s.sensitivity_source });
+    ? t("shim.learned", { value: fmtNumber(s.learned_mm_per_deg, 3), sigma: fmtNumber(s.learned_sigma_mm_per_deg, 3), n: s.learned_n, source, model: fmtNumber(s.model_mm_per_deg, 3) })
+    : t("shim.model", { value: fmtNumber(s.model_mm_per_deg, 3), model: known("drive", s.model), source });
   const defaults = (state.axis?.drive.default_fields || []).filter((f) => f === "shim_thickness_mm" || f === "wheel_pitch_radius_mm");
   const warnings = defaults.map((f) => `<li data-default-warning="${f}">${esc(t(`shim.warn.${f}`))}</li>`).join("");
   el.classList.remove("muted");
@@ -661,6 +663,10 @@ async function main() {
     state.alertsAvailable = Boolean((await features()).alerts);
     state.jobsAvailable = await jobsAvailable();
     state.head = await api(`/api/v1/heads/${enc(serial)}`);
+    // A job is planned for the P50 by default (tomorrow if that has passed).
+    const day = new Date(Math.max(axis.due_p50 ? Date.parse(axis.due_p50) : 0, Date.now() + DAY_MS));
+    document.getElementById("plan-day").value =
+      `${day.getFullYear()}-${String(day.getMonth() + 1).padStart(2, "0")}-${String(day.getDate()).padStart(2, "0")}`;
     renderHeader();
     renderShim();
     await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobs().then(refreshAlerts),

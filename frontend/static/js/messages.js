@@ -248,6 +248,9 @@ const en = {
   "shim.needs": "needs {need} of {have}",
   "shim.temperature": "Operating temperature",
   "shim.use": "Use in the adjustment form",
+  "shim.source.model": "drive model",
+  "shim.source.axis": "this axis",
+  "shim.source.fleet": "fleet, same drive type",
   "shim.warn.shim_thickness_mm": "The shim thickness is the default (never entered): the new shim is only right if the fitted one really is that thick. Enter it in the head's drive data.",
   "shim.warn.wheel_pitch_radius_mm": "The wheel pitch radius is derived from the defaults (N_g·L/2π), not entered: Δx = β·r_p scales with it. Enter it in the head's drive data.",
 
@@ -634,6 +637,9 @@ const de = {
   "shim.needs": "braucht {need} von {have}",
   "shim.temperature": "Betriebstemperatur",
   "shim.use": "Ins Justierformular übernehmen",
+  "shim.source.model": "Antriebsmodell",
+  "shim.source.axis": "diese Achse",
+  "shim.source.fleet": "Flotte, gleicher Antriebstyp",
   "shim.warn.shim_thickness_mm": "Die Scheibendicke ist der Standardwert (nie eingegeben): die neue Scheibe stimmt nur, wenn die eingebaute wirklich so dick ist. Tragen Sie sie in den Antriebsdaten des Kopfs ein.",
   "shim.warn.wheel_pitch_radius_mm": "Der Teilkreisradius des Rads ist aus Standardwerten abgeleitet (N_g·L/2π), nicht eingegeben: Δx = β·r_p skaliert mit ihm. Tragen Sie ihn in den Antriebsdaten des Kopfs ein.",
 

@@ -4,10 +4,10 @@ Per head an A and a C axis with the default drive. Per axis weekly backlash read
 ``years`` (mixed methods with their own noise, a seasonal workshop temperature with a per-axis
 thermal sensitivity, 1 % gross outliers) on a wear trend whose rate drifts, and shim adjustments
 when the backlash nears the limit (85 % of the axes are maintained; the rest run overdue). The
-estimate rows (axis_estimates) are then made by the service itself, ``estimates.rerun_axis`` per
+estimate rows (axis_estimates) are then made by the service itself, ``pipeline.rerun_axis`` per
 axis, in one process per core, so the stored state and summary are exactly what the API would
 have produced. Optionally one axis gets motor-current samples (``current_days`` days at
-``current_samples_per_day``) through ``measurements.service.add_current``, i.e. the bulk COPY
+``current_samples_per_day``) through ``pipeline.add_current``, i.e. the bulk COPY
 path plus the per-day friction fold.
 
 Readings and adjustments are written with PostgreSQL COPY (executemany on SQLite), heads and axes
@@ -35,15 +35,15 @@ from datetime import UTC, datetime
 import numpy as np
 from sqlalchemy import insert, select
 
+from shimcast import pipeline
 from shimcast.core.estimation import DEFAULT_METHOD_SIGMA_DEG
 from shimcast.core.mechanics import WormDrive, shim_delta_mm
 from shimcast.database import make_engine, make_sessionmaker
-from shimcast.estimates import service as estimates
+from shimcast.estimates.adapters import current_params
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.measurements.models import ShimAdjustment
-from shimcast.measurements.service import add_current
 from shimcast.migrate import upgrade
 
 SECONDS_PER_DAY = 86_400.0
@@ -177,10 +177,10 @@ def _estimate_worker(database_url: str, axis_ids: list[int]) -> int:
     engine = make_engine(database_url)
     sessionmaker = make_sessionmaker(engine)
     with sessionmaker() as session:
-        params = estimates.current_params(session)
+        params = current_params(session)
         for start in range(0, len(axis_ids), 100):
             for axis_id in axis_ids[start : start + 100]:
-                estimates.rerun_axis(session, session.get(Axis, axis_id), params)
+                pipeline.rerun_axis(session, session.get(Axis, axis_id), params)
             session.commit()
             session.expunge_all()
     engine.dispose()
@@ -188,7 +188,7 @@ def _estimate_worker(database_url: str, axis_ids: list[int]) -> int:
 
 
 def estimate_all(database_url: str, axis_ids: list[int], workers: int) -> None:
-    """Run ``estimates.rerun_axis`` on every axis, split over ``workers`` forked processes."""
+    """Run ``pipeline.rerun_axis`` on every axis, split over ``workers`` forked processes."""
     if workers <= 1:
         _estimate_worker(database_url, axis_ids)
         return
@@ -259,7 +259,7 @@ def write_motor_current(
             batch = motor_current(rng, start_day + first_day, days, samples_per_day)
             for i in range(0, len(batch), CURRENT_BATCH_SAMPLES):
                 part = slice(i, i + CURRENT_BATCH_SAMPLES)
-                total += add_current(
+                total += pipeline.add_current(
                     session,
                     axis,
                     CurrentBatch(
@@ -405,7 +405,7 @@ def generate_fleet(
     phases["estimate_s"] = time.perf_counter() - clock_estimate
     _log(
         verbose,
-        f"fleetgen: estimates.rerun_axis on {len(axis_ids)} axes with {workers} process(es) in "
+        f"fleetgen: pipeline.rerun_axis on {len(axis_ids)} axes with {workers} process(es) in "
         f"{phases['estimate_s']:.1f} s ({phases['estimate_s'] / max(n_readings, 1) * 1e6:.0f} "
         f"µs wall per reading)",
     )

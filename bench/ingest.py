@@ -8,7 +8,7 @@ In one run, on a fresh PostgreSQL database:
      into a table of the same shape and indexes (LIKE current_samples INCLUDING ALL; since
      migration 0003 current_samples has no foreign key, so the two tables are alike);
   3. in-process breakdown of one batch: parse_current_batch, write_current_batch (binary COPY),
-     _fold_current_days (per-day friction features) and commit, each timed;
+     fold_current_days (per-day friction features) and commit, each timed;
   4. for information, the same POSTs to a server on SQLite.
 Prints samples/s and the ratio REST / raw COPY (goal: 0.9 or better).
 
@@ -142,7 +142,7 @@ def breakdown(url: str, serial: str, axis_name: str, bodies: list[bytes], repeat
     from shimcast.database import make_engine, make_sessionmaker
     from shimcast.fleet.service import get_axis
     from shimcast.measurements.bulk import parse_current_batch, pgcopy_binary, write_current_batch
-    from shimcast.measurements.service import _fold_current_days
+    from shimcast.measurements.service import fold_current_days
 
     engine = make_engine(url)
     phases: dict[str, list[float]] = {
@@ -158,7 +158,7 @@ def breakdown(url: str, serial: str, axis_name: str, bodies: list[bytes], repeat
             t2 = time.perf_counter()
             write_current_batch(session, axis.id, batch)
             t3 = time.perf_counter()
-            _fold_current_days(session, axis, batch)
+            fold_current_days(session, axis, batch)
             session.flush()
             t4 = time.perf_counter()
             session.commit()

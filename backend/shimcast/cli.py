@@ -48,10 +48,10 @@ def demo(
 @app.command()
 def tune() -> None:
     """Fit the filter's noise levels to the stored history and re-estimate every axis."""
-    from shimcast.estimates.service import refit_params
+    from shimcast.pipeline import retune
 
     with _sessionmaker()() as session:
-        params = refit_params(session)
+        params = retune(session)
     typer.echo(f"process noise q = {params.q_deg2_per_day3:.3g} deg²/day³ (fitted={params.fitted})")
 
 

@@ -2,8 +2,9 @@
 
 from collections.abc import Iterator
 from datetime import UTC, datetime
+from typing import Annotated
 
-from fastapi import Request
+from fastapi import Depends, Request
 from sqlalchemy import DateTime, Engine, MetaData, create_engine, event
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.types import TypeDecorator
@@ -77,3 +78,7 @@ def get_session(request: Request) -> Iterator[Session]:
     """FastAPI dependency: one session per request from the app's engine, closed afterwards."""
     with request.app.state.sessionmaker() as session:
         yield session
+
+
+SessionDep = Annotated[Session, Depends(get_session)]
+"""The request's session: every router and dependency takes it from here."""

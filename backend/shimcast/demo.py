@@ -5,14 +5,13 @@ from datetime import datetime
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from shimcast.alerts.service import on_current_ingested
-from shimcast.estimates import service as estimates
+from shimcast import pipeline
 from shimcast.fleet.models import Axis, Head
 from shimcast.fleet.schemas import DriveIn, HeadCreate
 from shimcast.fleet.service import create_head
 from shimcast.measurements.bulk import CurrentBatch, write_current_batch
 from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
-from shimcast.measurements.service import _fold_current_days
+from shimcast.measurements.service import fold_current_days
 from shimcast.sim.wear import simulate_fleet
 
 
@@ -72,11 +71,11 @@ def load_demo(
                     velocity_deg_s=current.get("velocity_deg_s"),
                 )
                 write_current_batch(session, axis.id, batch)
-                _fold_current_days(session, axis, batch)
+                fold_current_days(session, axis, batch)
         session.commit()
-    estimates.refit_params(session)
-    # The fleet's motor current went in without the ingest hook: look at friction once now.
-    for axis in session.scalars(select(Axis)):
-        on_current_ingested(session, axis)
+    pipeline.retune(session)
+    # The fleet's motor current went in beside the pipeline: judge friction once now.
+    for axis in session.scalars(select(Axis)).all():
+        pipeline.judge_current(session, axis)
     session.commit()
     return len(fleet)

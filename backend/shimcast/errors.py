@@ -1,4 +1,9 @@
-"""Error shapes shared by every router: FastAPI's ``{"detail": ...}`` without unsafe echoes."""
+"""Domain errors the services raise; ``install`` maps them (and FastAPI's own) to HTTP once.
+
+Services know nothing of HTTP: they raise ``NotFound``, ``Conflict``, ``Unprocessable``,
+``TooLarge``, ``Unauthorized`` or ``Forbidden``. The handlers here turn them into FastAPI's
+``{"detail": ...}`` shape, so every router answers alike and no handler echoes unsafe input.
+"""
 
 import logging
 
@@ -10,9 +15,61 @@ from sqlalchemy.exc import DBAPIError, OperationalError
 log = logging.getLogger("shimcast")
 
 
-def _error_item(error: dict) -> dict:
-    """FastAPI's error item without ``input`` and ``ctx``: they may hold NaN, inf or bytes."""
-    return {"loc": list(error.get("loc", ())), "msg": error.get("msg", ""), "type": error["type"]}
+def problem(loc, msg: str, type: str = "value_error") -> dict:
+    """One 422 item in FastAPI's shape: where (``loc``), what (``msg``) and its kind (``type``)."""
+    return {"loc": list(loc), "msg": msg, "type": type}
+
+
+class DomainError(Exception):
+    """A request the service refuses; ``status`` and ``detail`` are what the client sees."""
+
+    status = 400
+    headers: dict[str, str] | None = None
+
+    def __init__(self, detail):
+        super().__init__(detail if isinstance(detail, str) else repr(detail))
+        self.detail = detail
+
+
+class Unauthorized(DomainError):
+    """No key, or one the server does not know: the client must authenticate (Bearer)."""
+
+    status = 401
+    headers = {"WWW-Authenticate": "Bearer"}
+
+
+class Forbidden(DomainError):
+    """A known key whose scope does not grant the action."""
+
+    status = 403
+
+
+class NotFound(DomainError):
+    status = 404
+
+
+class Conflict(DomainError):
+    status = 409
+
+
+class Unprocessable(DomainError):
+    """The input is well-formed but breaks a rule: ``problems`` are :func:`problem` items."""
+
+    status = 422
+
+    def __init__(self, problems: list[dict]):
+        super().__init__(problems)
+        self.problems = problems
+
+
+class TooLarge(DomainError):
+    """More items or bytes than one request may carry."""
+
+    status = 413
+
+
+async def domain_error_handler(_request: Request, exc: DomainError) -> JSONResponse:
+    return JSONResponse({"detail": exc.detail}, status_code=exc.status, headers=exc.headers)
 
 
 async def validation_error_handler(_request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -20,7 +77,9 @@ async def validation_error_handler(_request: Request, exc: RequestValidationErro
     errors = exc.errors()
     too_large = any(e["type"] == "too_long" and e["loc"][:1] == ("body",) for e in errors)
     status = 413 if too_large else 422
-    return JSONResponse({"detail": [_error_item(e) for e in errors]}, status_code=status)
+    # Without ``input`` and ``ctx``: they may hold NaN, inf or bytes.
+    detail = [problem(e.get("loc", ()), e.get("msg", ""), e["type"]) for e in errors]
+    return JSONResponse({"detail": detail}, status_code=status)
 
 
 async def database_unavailable_handler(_request: Request, exc: DBAPIError) -> JSONResponse:
@@ -39,5 +98,6 @@ async def database_unavailable_handler(_request: Request, exc: DBAPIError) -> JS
 
 
 def install(app) -> None:
+    app.add_exception_handler(DomainError, domain_error_handler)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(DBAPIError, database_unavailable_handler)

@@ -1,20 +1,17 @@
 """The FastAPI application: routers of every domain, error shapes, the dashboard."""
 
-import asyncio
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
 from shimcast import __version__, errors
-from shimcast.alerts.delivery import AlertsRuntime
+from shimcast.alerts import outbox
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.router import router as alerts_router
-from shimcast.alerts.service import HUB_KEY
 from shimcast.calc.router import router as calc_router
 from shimcast.config import Settings, get_settings
 from shimcast.database import make_engine, make_sessionmaker
-from shimcast.estimates.jobs import tune_periodically
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.jobs.router import router as jobs_router
@@ -22,6 +19,7 @@ from shimcast.measurements.router import router as measurements_router
 from shimcast.observability.metrics import instrument_pool, mark_process_dead
 from shimcast.observability.requests import RequestContextMiddleware
 from shimcast.observability.router import router as metrics_router
+from shimcast.periodic import Periodic
 from shimcast.sources.router import router as sources_router
 from shimcast.web import frontend_dir
 from shimcast.web import router as web_router
@@ -35,19 +33,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        runtime = AlertsRuntime(app.state.sessionmaker, settings, hub)
-        runtime.start()  # outbox workers pick up deliveries left pending by an earlier run
-        tuning = None
-        if settings.tune_interval_s > 0:
-            tuning = asyncio.create_task(
-                tune_periodically(app.state.sessionmaker, settings.tune_interval_s)
-            )
+        periodic = Periodic(app.state.sessionmaker, settings, hub)
+        periodic.start()
         try:
             yield
         finally:
-            if tuning is not None:
-                tuning.cancel()
-            await runtime.stop()
+            await periodic.stop()
             engine.dispose()
             mark_process_dead()
 
@@ -60,8 +51,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)
-    # Sessions carry the hub so committed alert events reach SSE streams and wake the workers.
-    app.state.sessionmaker.configure(info={HUB_KEY: hub})
+    # The app's sessions carry the hub: committed alert events reach SSE and wake the workers.
+    outbox.install(app.state.sessionmaker, hub)
     app.state.alerts_hub = hub
     errors.install(app)
     app.add_middleware(RequestContextMiddleware)

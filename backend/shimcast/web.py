@@ -3,8 +3,11 @@
 from pathlib import Path
 
 import plotly
-from fastapi import APIRouter, HTTPException, Request
+from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse
+
+from shimcast.config import get_settings
+from shimcast.errors import NotFound
 
 router = APIRouter(include_in_schema=False)
 
@@ -13,15 +16,13 @@ DEFAULT_FRONTEND_DIR = Path(__file__).resolve().parents[2] / "frontend"
 
 
 def frontend_dir() -> Path:
-    from shimcast.config import get_settings
-
     return Path(get_settings().frontend_dir or DEFAULT_FRONTEND_DIR)
 
 
 def _page(name: str) -> FileResponse:
     path = frontend_dir() / name
     if not path.is_file():
-        raise HTTPException(404, f"page {name} is not installed")
+        raise NotFound(f"page {name} is not installed")
     return FileResponse(path, media_type="text/html", headers={"Cache-Control": "no-cache"})
 
 

@@ -10,7 +10,7 @@ from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.service import get_axis
 from shimcast.measurements.models import BacklashMeasurement
 from shimcast.measurements.schemas import BacklashIn
-from shimcast.measurements.service import add_backlash
+from shimcast.pipeline import add_backlash
 
 
 def test_parallel_posts_lose_no_reading(app, head, db_url):

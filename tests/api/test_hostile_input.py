@@ -8,7 +8,7 @@ import pytest
 
 from shimcast.fleet.service import get_axis
 from shimcast.measurements.schemas import BacklashIn
-from shimcast.measurements.service import add_backlash
+from shimcast.pipeline import add_backlash
 
 BASE = "/api/v1/heads/DSH-0001/axes/A"
 NOW = datetime.now(UTC).replace(microsecond=0)

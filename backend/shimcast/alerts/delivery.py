@@ -14,7 +14,6 @@ import asyncio
 import contextlib
 import logging
 import random
-import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -29,8 +28,8 @@ from standardwebhooks import Webhook
 
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
-from shimcast.config import Settings
-from shimcast.database import utcnow
+from shimcast.config import Settings, get_settings
+from shimcast.database import make_engine, make_sessionmaker, utcnow
 from shimcast.observability import metrics
 
 log = logging.getLogger(__name__)
@@ -277,77 +276,7 @@ async def worker_loop(
         client.close()
 
 
-def refresh_loop_body(maker: sessionmaker[Session], stop: threading.Event) -> int:
-    """Re-derive every axis's estimate at the present time so time-based rules fire."""
-    from shimcast.alerts.service import FULL_KEY
-    from shimcast.estimates.service import refresh_axis
-    from shimcast.fleet.models import Axis
-
-    with maker() as session:
-        axis_ids = session.scalars(select(Axis.id).order_by(Axis.id)).all()
-    done = 0
-    for axis_id in axis_ids:
-        if stop.is_set():
-            break
-        with maker(info={FULL_KEY: True}) as session:
-            axis = session.get(Axis, axis_id)
-            if axis is None:
-                continue
-            refresh_axis(session, axis)
-            session.commit()
-            done += 1
-    return done
-
-
-async def refresh_loop(maker: sessionmaker[Session], interval_s: float, stop: threading.Event):
-    while True:
-        await asyncio.sleep(interval_s)
-        try:
-            await anyio.to_thread.run_sync(refresh_loop_body, maker, stop)
-        except Exception:
-            log.exception("refreshing the axes for time-based alerts failed")
-
-
-class AlertsRuntime:
-    """The background tasks of one app: outbox workers and the refresh timer."""
-
-    def __init__(self, maker: sessionmaker[Session], settings: Settings, hub: AlertHub):
-        self.maker, self.settings, self.hub = maker, settings, hub
-        self.tasks: list[asyncio.Task] = []
-        self.stop_event = threading.Event()
-
-    def start(self) -> None:
-        settings = self.settings
-        if settings.alerts_worker_enabled:
-            sqlite = settings.database_url.startswith("sqlite")
-            count = 1 if sqlite else settings.alerts_worker_count
-            for _ in range(count):
-                self.tasks.append(asyncio.create_task(worker_loop(self.maker, settings, self.hub)))
-        if settings.alerts_refresh_enabled:
-            self.tasks.append(
-                asyncio.create_task(
-                    refresh_loop(self.maker, settings.alerts_refresh_interval_s, self.stop_event)
-                )
-            )
-
-    async def stop(self) -> None:
-        self.stop_event.set()
-        for task in self.tasks:
-            task.cancel()
-        for task in self.tasks:
-            try:
-                await task
-            except asyncio.CancelledError:
-                pass
-            except Exception:
-                log.exception("alerts background task failed")
-        self.tasks.clear()
-
-
 def main() -> None:  # pragma: no cover - a process entry point
-    from shimcast.config import get_settings
-    from shimcast.database import make_engine, make_sessionmaker
-
     logging.basicConfig(level=logging.INFO)
     settings = get_settings()
     engine = make_engine(settings.database_url)

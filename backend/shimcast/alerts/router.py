@@ -4,8 +4,8 @@ import json
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request
+from fastapi.concurrency import run_in_threadpool
 from fastapi.security import HTTPAuthorizationCredentials
-from sqlalchemy.orm import Session
 from sse_starlette import EventSourceResponse, ServerSentEvent
 
 from shimcast.alerts import service
@@ -23,12 +23,11 @@ from shimcast.alerts.schemas import (
 )
 from shimcast.auth.dependencies import authorise, bearer, require_scope
 from shimcast.auth.models import ApiKey
-from shimcast.database import get_session
+from shimcast.database import SessionDep
 from shimcast.schemas import Id, Offset, Page
 
 router = APIRouter(prefix="/api/v1", tags=["alerts"])
 
-SessionDep = Annotated[Session, Depends(get_session)]
 Limit = Annotated[int, Query(ge=1, le=1000)]
 read = [Depends(require_scope("read"))]
 admin = [Depends(require_scope("admin"))]
@@ -127,8 +126,6 @@ async def events(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
 ):
     """Server-Sent Events: ``event: alert``, data ``{"type", "alert"}``; a ping every 15 s."""
-    from fastapi.concurrency import run_in_threadpool
-
     await run_in_threadpool(_authorise_read, request, credentials)
     hub = request.app.state.alerts_hub
     subscriber = hub.subscribe()

@@ -38,6 +38,27 @@ class AlertOut(BaseModel):
     details: dict
 
 
+def alert_json(alert, serial: str, axis_name: str, site: str | None) -> dict:
+    """The JSON object of an alert row: list items, SSE data and webhook bodies all use it."""
+    return AlertOut(
+        id=alert.id,
+        rule=alert.rule,
+        severity=alert.severity,
+        status=alert.status,
+        serial=serial,
+        axis=axis_name,
+        site=site,
+        summary=alert.summary,
+        started_at=alert.started_at,
+        updated_at=alert.updated_at,
+        acknowledged_at=alert.acknowledged_at,
+        acknowledged_by=alert.acknowledged_by,
+        ack_note=alert.ack_note,
+        resolved_at=alert.resolved_at,
+        details=alert.details or {},
+    ).model_dump(mode="json")
+
+
 class AckIn(StrictModel):
     note: str | None = Field(default=None, max_length=2000)
 

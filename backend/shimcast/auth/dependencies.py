@@ -6,13 +6,14 @@ The scope is declared through ``Security`` so OpenAPI lists it in each operation
 
 from collections.abc import Callable
 
-from fastapi import Depends, HTTPException, Request, Security, status
+from fastapi import Request, Security
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer, SecurityScopes
 from sqlalchemy.orm import Session
 
 from shimcast.auth.models import ApiKey
 from shimcast.auth.service import find_key, grants
-from shimcast.database import get_session
+from shimcast.database import SessionDep
+from shimcast.errors import Forbidden, Unauthorized
 
 bearer = HTTPBearer(
     auto_error=False,
@@ -31,28 +32,20 @@ def authorise(request: Request, raw_key: str | None, scope: str, session: Sessio
         detail = "missing API key; " + HOW_TO_SEND
         if header:  # a key without the scheme, or another scheme: say how it is sent
             detail = "the Authorization header is not a bearer token; " + HOW_TO_SEND
-        raise HTTPException(
-            status.HTTP_401_UNAUTHORIZED, detail, headers={"WWW-Authenticate": "Bearer"}
-        )
+        raise Unauthorized(detail)
     key = find_key(session, raw_key)
     if key is None:
-        raise HTTPException(
-            status.HTTP_401_UNAUTHORIZED,
-            "unknown API key",
-            headers={"WWW-Authenticate": "Bearer"},
-        )
+        raise Unauthorized("unknown API key")
     if not grants(key.scope, scope):
-        raise HTTPException(
-            status.HTTP_403_FORBIDDEN, f"this key's scope {key.scope!r} lacks {scope!r}"
-        )
+        raise Forbidden(f"this key's scope {key.scope!r} lacks {scope!r}")
     return key
 
 
 def _checked(
     request: Request,
     security_scopes: SecurityScopes,
+    session: SessionDep,
     credentials: HTTPAuthorizationCredentials | None = Security(bearer),
-    session: Session = Depends(get_session),
 ) -> ApiKey | None:
     (scope,) = security_scopes.scopes
     raw_key = credentials.credentials if credentials is not None else None

@@ -2,10 +2,11 @@
 
 from typing import Annotated
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter
 from pydantic import Field
 
 from shimcast.core.mechanics import WormCalculation, WormDrive, evaluate_worm
+from shimcast.errors import Unprocessable
 from shimcast.fleet.schemas import DriveIn
 from shimcast.fleet.service import geometry_problems
 from shimcast.schemas import FiniteFloat
@@ -27,5 +28,5 @@ def calc_worm(body: WormCalcIn) -> WormCalculation:
     drive = WormDrive(**given)
     problems = geometry_problems(drive)
     if problems:
-        raise HTTPException(422, problems)
+        raise Unprocessable(problems)
     return evaluate_worm(drive, body.backlash_deg, body.torque_nm, body.temperature_rise_k)

@@ -3,11 +3,10 @@
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Query
-from sqlalchemy.orm import Session
 
 from shimcast.auth.dependencies import require_scope
-from shimcast.database import get_session
-from shimcast.estimates import service
+from shimcast.database import SessionDep
+from shimcast.estimates import views
 from shimcast.estimates.schemas import ForecastOut, ShimOut
 from shimcast.fleet.dependencies import AxisDep
 
@@ -16,12 +15,11 @@ router = APIRouter(
     tags=["estimates"],
     dependencies=[Depends(require_scope("read"))],
 )
-SessionDep = Annotated[Session, Depends(get_session)]
 
 
 @router.get("/forecast")
 def get_forecast(axis: AxisDep, session: SessionDep) -> ForecastOut:
-    return ForecastOut(**service.forecast_view(session, axis))
+    return ForecastOut(**views.forecast_view(session, axis))
 
 
 @router.get("/history")
@@ -32,9 +30,9 @@ def get_history(
 ) -> dict[str, Any]:
     """Readings (with outlier flags), filtered and RTS-smoothed estimates with sigma, steps,
     adjustments, the forecast and its fan, and the friction track; columnar, ≤ max_points each."""
-    return service.history_view(session, axis, max_points)
+    return views.history_view(session, axis, max_points)
 
 
 @router.get("/shim")
 def get_shim(axis: AxisDep, session: SessionDep) -> ShimOut:
-    return ShimOut(**service.shim_view(session, axis))
+    return ShimOut(**views.shim_view(session, axis))

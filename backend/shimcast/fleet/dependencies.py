@@ -8,14 +8,13 @@ not a 422).
 from typing import Annotated
 
 from fastapi import Depends
-from sqlalchemy.orm import Session
 
-from shimcast.database import get_session
+from shimcast.database import SessionDep
 from shimcast.fleet.models import Axis
 from shimcast.fleet.service import get_axis
 
 
-def axis_from_path(serial: str, axis: str, session: Session = Depends(get_session)) -> Axis:
+def axis_from_path(serial: str, axis: str, session: SessionDep) -> Axis:
     return get_axis(session, serial, axis)
 
 

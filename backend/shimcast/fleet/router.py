@@ -3,12 +3,11 @@
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request
-from sqlalchemy.orm import Session
 
+from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
 from shimcast.config import Settings
-from shimcast.database import get_session
-from shimcast.estimates import service as estimates
+from shimcast.database import SessionDep
 from shimcast.fleet import service
 from shimcast.fleet.dependencies import AxisDep
 from shimcast.fleet.schemas import (
@@ -23,7 +22,6 @@ from shimcast.schemas import Offset, Page
 
 router = APIRouter(prefix="/api/v1/heads", tags=["fleet"])
 
-SessionDep = Annotated[Session, Depends(get_session)]
 Limit = Annotated[int, Query(ge=1, le=5000)]
 
 
@@ -32,18 +30,6 @@ def app_settings(request: Request) -> Settings:
 
 
 SettingsDep = Annotated[Settings, Depends(app_settings)]
-
-
-def axis_out(session: Session, axis, settings: Settings) -> AxisOut:
-    estimate = estimates.get_estimate(session, axis.id)
-    open_alerts = service.open_alert_counts(session, [axis.id]).get(axis.id, 0)
-    summary = service.axis_summary(axis, estimate, open_alerts, settings)
-    return AxisOut(
-        **summary.model_dump(),
-        serial=axis.head.serial,
-        n_readings=estimate.n_readings if estimate else 0,
-        drive=service.drive_out(axis),
-    )
 
 
 @router.post("", status_code=201, dependencies=[Depends(require_scope("admin"))])
@@ -90,14 +76,11 @@ def patch_head(serial: str, body: HeadPatch, session: SessionDep, settings: Sett
 
 @router.get("/{serial}/axes/{axis}", dependencies=[Depends(require_scope("read"))])
 def get_axis(axis: AxisDep, session: SessionDep, settings: SettingsDep) -> AxisOut:
-    return axis_out(session, axis, settings)
+    return service.axis_view(session, axis, settings)
 
 
 @router.put("/{serial}/axes/{axis}/drive", dependencies=[Depends(require_scope("maintain"))])
 def replace_drive(
     axis: AxisDep, body: DriveIn, session: SessionDep, settings: SettingsDep
 ) -> AxisOut:
-    row = service.replace_drive(session, axis, body)
-    estimates.rerun_axis(session, row)
-    session.commit()
-    return axis_out(session, row, settings)
+    return service.axis_view(session, pipeline.replace_drive(session, axis, body), settings)

@@ -3,7 +3,6 @@
 from collections.abc import Sequence
 from datetime import UTC, datetime, timedelta
 
-from fastapi import HTTPException, status
 from sqlalchemy import Select, func, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
@@ -11,6 +10,7 @@ from sqlalchemy.orm import Session, selectinload
 from shimcast.alerts.models import OPEN_STATUSES, Alert
 from shimcast.config import Settings
 from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, geometry_errors
+from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
@@ -60,7 +60,7 @@ def _apply_drive(axis: Axis, drive: DriveIn, *, replace: bool) -> None:
 def geometry_problems(drive: WormDrive) -> list[dict]:
     """Geometry the mechanics cannot work with, in FastAPI's 422 ``detail`` shape."""
     return [
-        {"loc": ["body", field], "msg": message, "type": "value_error.geometry"}
+        problem(["body", field], message, "value_error.geometry")
         for field, message in geometry_errors(drive)
     ]
 
@@ -76,18 +76,16 @@ def create_head(session: Session, body: HeadCreate) -> Head:
         _apply_drive(axis, (body.axes or {}).get(axis_name, DriveIn()), replace=True)
         problems = drive_problems(axis)
         if problems:
-            for problem in problems:
-                problem["loc"] = ["body", "axes", axis_name, problem["loc"][-1]]
-            raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, problems)
+            for item in problems:
+                item["loc"] = ["body", "axes", axis_name, item["loc"][-1]]
+            raise Unprocessable(problems)
         head.axes.append(axis)
     session.add(head)
     try:
         session.flush()
     except IntegrityError:
         session.rollback()
-        raise HTTPException(
-            status.HTTP_409_CONFLICT, f"a head with serial {body.serial!r} exists"
-        ) from None
+        raise Conflict(f"a head with serial {body.serial!r} exists") from None
     for axis in head.axes:
         session.add(AxisEstimate(axis_id=axis.id))
     session.commit()
@@ -99,7 +97,7 @@ def get_head(session: Session, serial: str) -> Head:
         select(Head).where(Head.serial == serial).options(selectinload(Head.axes))
     )
     if head is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no head with serial {serial!r}")
+        raise NotFound(f"no head with serial {serial!r}")
     return head
 
 
@@ -109,7 +107,7 @@ def get_axis(session: Session, serial: str, axis_name: str) -> Axis:
     )
     if axis is None:
         get_head(session, serial)  # 404 for the head first, when it is the head that is missing
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"head {serial!r} has no axis {axis_name!r}")
+        raise NotFound(f"head {serial!r} has no axis {axis_name!r}")
     return axis
 
 
@@ -123,11 +121,11 @@ def patch_head(session: Session, serial: str, body: HeadPatch) -> Head:
 
 
 def replace_drive(session: Session, axis: Axis, body: DriveIn) -> Axis:
+    """Write the drive onto the axis (no commit: the estimate is re-run in the same transaction)."""
     _apply_drive(axis, body, replace=True)
     problems = drive_problems(axis)
     if problems:
-        session.rollback()
-        raise HTTPException(status.HTTP_422_UNPROCESSABLE_CONTENT, problems)
+        raise Unprocessable(problems)
     session.flush()
     return axis
 
@@ -173,6 +171,19 @@ def axis_summary(
         stale=is_stale(last, datetime.now(UTC), settings.stale_after_days_for(axis.head.site)),
         wheel_pitch_radius_mm=drive_of(axis).effective_wheel_pitch_radius_mm,
     )
+
+
+def axis_view(session: Session, axis: Axis, settings: Settings) -> dict:
+    """One axis: its summary, serial, reading count and drive."""
+    estimate = session.get(AxisEstimate, axis.id)
+    open_alerts = open_alert_counts(session, [axis.id]).get(axis.id, 0)
+    summary = axis_summary(axis, estimate, open_alerts, settings)
+    return {
+        **summary.model_dump(),
+        "serial": axis.head.serial,
+        "n_readings": estimate.n_readings if estimate else 0,
+        "drive": drive_out(axis),
+    }
 
 
 def _head_filter(query: Select, site: str | None, q: str | None) -> Select:

@@ -5,11 +5,10 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import Response
-from sqlalchemy.orm import Session
 
 from shimcast.auth.dependencies import authorise, bearer, require_scope
 from shimcast.auth.models import ApiKey
-from shimcast.database import get_session, utcnow
+from shimcast.database import SessionDep, utcnow
 from shimcast.fleet.dependencies import AxisDep
 from shimcast.jobs import service
 from shimcast.jobs.calendar import jobs_calendar
@@ -19,7 +18,6 @@ from shimcast.schemas import Id, Offset, Page
 
 router = APIRouter(prefix="/api/v1", tags=["jobs"])
 
-SessionDep = Annotated[Session, Depends(get_session)]
 Limit = Annotated[int, Query(ge=1, le=1000)]
 read = [Depends(require_scope("read"))]
 maintain = [Depends(require_scope("maintain"))]

@@ -1,32 +1,28 @@
 """Job use cases: plan an adjustment with the recommendation of the day, reschedule or cancel
 it, and complete it — the adjustment is stored through the measurements path and the alerts it
-answers are resolved, in one transaction."""
+answers are resolved, in one transaction (``pipeline.ingest_adjustment``)."""
 
 from datetime import datetime
 
-from fastapi import HTTPException, status
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from shimcast.alerts import service as alerts
+from shimcast import pipeline
+from shimcast.alerts import lifecycle
 from shimcast.alerts.models import OPEN_STATUSES, Alert
 from shimcast.database import utcnow
-from shimcast.estimates import service as estimates
+from shimcast.errors import Conflict, NotFound, Unprocessable, problem
+from shimcast.estimates import views
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.models import Axis, Head
 from shimcast.jobs.models import MaintenanceJob
 from shimcast.jobs.schemas import JobIn, JobPatch
-from shimcast.measurements import service as measurements
 from shimcast.measurements.schemas import AdjustmentIn
-
-
-def _problem(loc: list, msg: str) -> dict:
-    return {"loc": loc, "msg": msg, "type": "value_error"}
 
 
 def recommendation_snapshot(session: Session, axis: Axis, now: datetime) -> dict:
     """The shim recommendation as ``GET …/shim`` gives it now, plus when it was taken."""
-    view = estimates.shim_view(session, axis)
+    view = views.shim_view(session, axis)
     return {**view, "taken_at": now.isoformat().replace("+00:00", "Z")}
 
 
@@ -35,10 +31,10 @@ def create_job(session: Session, axis: Axis, body: JobIn, created_by: str | None
         alert = session.get(Alert, body.alert_id)
         if alert is None or alert.axis_id != axis.id:
             msg = f"no alert {body.alert_id} on {axis.head.serial} {axis.name}"
-            raise HTTPException(422, [_problem(["body", "alert_id"], msg)])
+            raise Unprocessable([problem(["body", "alert_id"], msg)])
         if alert.status not in OPEN_STATUSES:
             msg = f"alert {body.alert_id} is already resolved"
-            raise HTTPException(422, [_problem(["body", "alert_id"], msg)])
+            raise Unprocessable([problem(["body", "alert_id"], msg)])
     now = utcnow()
     job = MaintenanceJob(
         axis_id=axis.id,
@@ -98,7 +94,7 @@ def _out(job, serial, axis_name, site, due_p10, due_p50, due_p90) -> dict:
 def get_job(session: Session, job_id: int) -> dict:
     row = session.execute(_query().where(MaintenanceJob.id == job_id)).first()
     if row is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        raise NotFound(f"no job {job_id}")
     return _out(*row)
 
 
@@ -144,10 +140,9 @@ def _locked_open_job(session: Session, job_id: int) -> MaintenanceJob:
         select(MaintenanceJob).where(MaintenanceJob.id == job_id).with_for_update()
     )
     if job is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no job {job_id}")
+        raise NotFound(f"no job {job_id}")
     if job.status != "open":
-        session.rollback()
-        raise HTTPException(status.HTTP_409_CONFLICT, f"job {job_id} is already {job.status}")
+        raise Conflict(f"job {job_id} is already {job.status}")
     return job
 
 
@@ -160,7 +155,7 @@ def patch_job(session: Session, job_id: int, body: JobPatch) -> None:
         if name in given:
             if name == "planned_for" and given[name] is None:
                 msg = "a job needs a planned time; cancel it instead"
-                raise HTTPException(422, [_problem(["body", "planned_for"], msg)])
+                raise Unprocessable([problem(["body", "planned_for"], msg)])
             setattr(job, name, given[name])
     if given.get("status") == "cancelled":
         job.status = "cancelled"
@@ -177,8 +172,8 @@ def complete_job(session: Session, job_id: int, body: AdjustmentIn) -> dict:
     axis = session.get(Axis, job.axis_id)
     if body.technician is None and job.assignee:
         body = body.model_copy(update={"technician": job.assignee})
-    resolved = alerts.resolve_answered(session, axis, f"answered by job {job.id}")
-    adjustment = measurements.record_adjustment(session, axis, body)
+    resolved = lifecycle.resolve_answered(session, axis, f"answered by job {job.id}")
+    adjustment = pipeline.ingest_adjustment(session, axis, body)
     now = utcnow()
     job.status = "done"
     job.adjustment_id = adjustment.id

@@ -14,6 +14,7 @@ import numpy as np
 import orjson
 from sqlalchemy.orm import Session
 
+from shimcast.errors import DomainError, problem
 from shimcast.schemas import EARLIEST, FUTURE_TOLERANCE
 
 OPTIONAL_COLUMNS = ("position_deg", "velocity_deg_s", "load_pct")
@@ -25,13 +26,12 @@ MAX_ABS_VELOCITY_DEG_S = 1e5
 EARLIEST_T_S = EARLIEST.timestamp()
 
 
-class BatchError(Exception):
-    """A bad batch: ``status`` 422 or 413, ``detail`` in FastAPI's shape."""
+class BatchError(DomainError):
+    """A bad batch: ``status`` 422 or 413, ``detail`` one :func:`problem` naming the field."""
 
     def __init__(self, status: int, loc: list, msg: str, kind: str = "value_error"):
-        super().__init__(msg)
+        super().__init__([problem(["body", *loc], msg, kind)])
         self.status = status
-        self.detail = [{"loc": ["body", *loc], "msg": msg, "type": kind}]
 
 
 @dataclass(frozen=True)

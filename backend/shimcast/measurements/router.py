@@ -4,19 +4,21 @@ import time
 from typing import Annotated
 
 import numpy as np
-from fastapi import APIRouter, Depends, HTTPException, Query, Request
+from fastapi import APIRouter, Depends, Query, Request
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
+from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
-from shimcast.database import get_session
+from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
+from shimcast.database import SessionDep
+from shimcast.errors import TooLarge, Unprocessable, problem
 from shimcast.fleet.dependencies import AxisDep
 from shimcast.measurements import service
 from shimcast.measurements.bulk import (
     MAX_ABS_ANGLE_DEG,
     MAX_ABS_CURRENT_A,
-    BatchError,
     parse_columns,
     parse_current_batch,
 )
@@ -40,7 +42,6 @@ from shimcast.schemas import Page, PastTime
 
 router = APIRouter(prefix="/api/v1/heads/{serial}/axes/{axis}", tags=["measurements"])
 
-SessionDep = Annotated[Session, Depends(get_session)]
 WindowDep = Annotated[service.ListWindow, Depends(service.ListWindow)]
 read = [Depends(require_scope("read"))]
 ingest = [Depends(require_scope("ingest"))]
@@ -49,7 +50,7 @@ maintain = [Depends(require_scope("maintain"))]
 
 @router.post("/backlash", status_code=201, dependencies=ingest)
 def post_backlash(axis: AxisDep, body: BacklashBatch, session: SessionDep) -> BacklashAccepted:
-    accepted, duplicates = service.add_backlash(session, axis, body.measurements)
+    accepted, duplicates = pipeline.add_backlash(session, axis, body.measurements)
     return BacklashAccepted(accepted=accepted, duplicates=duplicates)
 
 
@@ -59,15 +60,10 @@ def get_backlash(axis: AxisDep, session: SessionDep, window: WindowDep) -> Page[
 
 
 def _ingest_current(session: Session, axis, raw: bytes, settings) -> int:
-    try:
-        batch = parse_current_batch(
-            raw,
-            max_samples=settings.max_current_samples_per_request,
-            now_s=time.time(),
-        )
-    except BatchError as error:
-        raise HTTPException(error.status, error.detail) from None
-    return service.add_current(session, axis, batch)
+    batch = parse_current_batch(
+        raw, max_samples=settings.max_current_samples_per_request, now_s=time.time()
+    )
+    return pipeline.add_current(session, axis, batch)
 
 
 @router.post(
@@ -112,15 +108,7 @@ def get_current_series(
 
 @router.post("/positioning", status_code=201, dependencies=ingest)
 def post_positioning(axis: AxisDep, body: PositioningIn, session: SessionDep) -> PositioningOut:
-    from shimcast.core.iso230 import PositioningInputError
-
-    try:
-        return service.add_positioning(session, axis, body)
-    except PositioningInputError as error:
-        session.rollback()
-        raise HTTPException(
-            422, [{"loc": ["body", error.field], "msg": str(error), "type": "value_error"}]
-        ) from None
+    return pipeline.add_positioning(session, axis, body)
 
 
 MAX_CSV_BYTES = 5_000_000
@@ -146,20 +134,16 @@ async def post_positioning_csv(
     temperature_c: Annotated[float | None, Query(ge=-40, le=150, allow_inf_nan=False)] = None,
 ) -> PositioningOut:
     """The same evaluation from the CSV export of calibrator software."""
-    from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
-
     raw = await request.body()
     if len(raw) > MAX_CSV_BYTES:
-        raise HTTPException(413, f"CSV over {MAX_CSV_BYTES} bytes")
+        raise TooLarge(f"CSV over {MAX_CSV_BYTES} bytes")
     try:
         targets, forward, backward = parse_positioning_csv(raw.decode("utf-8-sig"))
     except UnicodeDecodeError:
-        raise HTTPException(
-            422, [{"loc": ["body"], "msg": "not UTF-8 text", "type": "csv"}]
-        ) from None
+        raise Unprocessable([problem(["body"], "not UTF-8 text", "csv")]) from None
     except PositioningInputError as error:
         loc = ["body", "csv"] if error.line is None else ["body", "csv", error.line]
-        raise HTTPException(422, [{"loc": loc, "msg": error.message, "type": "csv"}]) from None
+        raise Unprocessable([problem(loc, error.message, "csv")]) from None
     try:
         body = PositioningIn(
             measured_at=measured_at,
@@ -170,9 +154,9 @@ async def post_positioning_csv(
         )
     except ValidationError as error:  # the CSV parsed, but breaks the run's limits
         problems = [
-            _problem(["body", "csv", *e["loc"]], e["msg"]) for e in error.errors(include_url=False)
+            problem(["body", "csv", *e["loc"]], e["msg"]) for e in error.errors(include_url=False)
         ]
-        raise HTTPException(422, problems) from None
+        raise Unprocessable(problems) from None
     return await run_in_threadpool(post_positioning, axis, body, session)
 
 
@@ -186,36 +170,25 @@ ENCODER_BOUNDS = {
 
 
 def _ingest_encoder_samples(session, axis, raw, detector_options):
-    try:
-        columns = parse_columns(
-            raw,
-            ENCODER_BOUNDS,
-            required=("commanded_deg", "actual_deg", "motor_deg"),
-            max_samples=MAX_ENCODER_SAMPLES,
-            now_s=time.time(),
-        )
-    except BatchError as error:
-        raise HTTPException(error.status, error.detail) from None
+    columns = parse_columns(
+        raw,
+        ENCODER_BOUNDS,
+        required=("commanded_deg", "actual_deg", "motor_deg"),
+        max_samples=MAX_ENCODER_SAMPLES,
+        now_s=time.time(),
+    )
     repeated = np.diff(columns["t"]) <= 0
     if repeated.any():
         index = int(np.argmax(repeated)) + 1
-        raise HTTPException(422, [_problem(["body", "t", index], "times must increase")])
+        raise Unprocessable([problem(["body", "t", index], "times must increase")])
     given = [name for name, value in detector_options.items() if value is not None]
     if given and len(given) < 2:
         missing = ({"stiffness_nm_per_deg", "torque_per_amp_nm"} - set(given)).pop()
-        raise HTTPException(422, [_problem(["query", missing], "give both wind-up constants")])
+        raise Unprocessable([problem(["query", missing], "give both wind-up constants")])
     if given and "current_a" not in columns:
         msg = "the wind-up correction needs the motor current"
-        raise HTTPException(422, [_problem(["body", "current_a"], msg)])
-    try:
-        return service.add_reversal_readings(session, axis, columns, detector_options)
-    except ValueError as error:  # the detector's own input checks
-        session.rollback()
-        raise HTTPException(422, [_problem(["body"], str(error))]) from None
-
-
-def _problem(loc: list, msg: str) -> dict:
-    return {"loc": loc, "msg": msg, "type": "value_error"}
+        raise Unprocessable([problem(["body", "current_a"], msg)])
+    return pipeline.add_reversal_readings(session, axis, columns, detector_options)
 
 
 @router.post(
@@ -258,7 +231,7 @@ def get_positioning_runs(
 
 @router.post("/adjustments", status_code=201, dependencies=maintain)
 def post_adjustment(axis: AxisDep, body: AdjustmentIn, session: SessionDep) -> AdjustmentOut:
-    return service.add_adjustment(session, axis, body)
+    return pipeline.add_adjustment(session, axis, body)
 
 
 @router.get("/adjustments", dependencies=read)

@@ -1,4 +1,8 @@
-"""Measurement use cases. Every write is one transaction: a bad batch stores nothing."""
+"""The store stage: write an axis's readings, runs, adjustments and motor current, and list them.
+
+Writes stay in the caller's transaction and hand the stored rows on; ``shimcast.pipeline`` passes
+them to the estimate stage and commits, so a bad batch stores nothing.
+"""
 
 import math
 from dataclasses import dataclass
@@ -9,10 +13,13 @@ from fastapi import Query
 from sqlalchemy import func, insert, select
 from sqlalchemy.orm import Session
 
-from shimcast.alerts import service as alerts
+from shimcast.core.estimation import daily_friction_features
+from shimcast.core.iso230 import PositioningInputError, evaluate
+from shimcast.core.reversals import detect_reversals, readings_from_reversals
 from shimcast.database import utcnow
-from shimcast.estimates import service as estimates
+from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.models import Axis
+from shimcast.fleet.service import drive_of
 from shimcast.measurements.bulk import CurrentBatch, write_current_batch
 from shimcast.measurements.models import (
     BacklashMeasurement,
@@ -76,20 +83,10 @@ def add_backlash(
     axis: Axis,
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
-) -> tuple[int, int]:
-    """``store_backlash`` and commit: (accepted, duplicates)."""
-    accepted, duplicates = store_backlash(session, axis, rows, spreads)
-    session.commit()
-    return accepted, duplicates
+) -> tuple[list[BacklashMeasurement], int]:
+    """Store readings, skipping those whose idempotency ``key`` is already stored.
 
-
-def store_backlash(
-    session: Session,
-    axis: Axis,
-    rows: list[BacklashIn],
-    spreads: list[float | None] | None = None,
-) -> tuple[int, int]:
-    """Store readings, skipping those whose idempotency ``key`` is already stored; then estimate.
+    Returns the readings stored (for the estimate stage) and how many were duplicates.
 
     The database decides what is a duplicate (ON CONFLICT DO NOTHING on the axis's keys), so a
     gateway's retries racing each other are counted as duplicates, never fail. ``spreads``
@@ -114,29 +111,21 @@ def store_backlash(
         statement = _insert_skipping_known_keys(session).returning(BacklashMeasurement.key)
         stored = set(session.scalars(statement, keyed))
         fresh += [v for v in keyed if v["key"] in stored]
-    estimates.ingest_readings(session, axis, [BacklashMeasurement(**v) for v in fresh])
     metrics.count_on_commit(session, metrics.READINGS_INGESTED, len(fresh))
-    return len(fresh), len(rows) - len(fresh)
+    return [BacklashMeasurement(**v) for v in fresh], len(rows) - len(fresh)
 
 
 def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
-    store_samples(session, axis, batch)
-    alerts.on_current_ingested(session, axis)
-    session.commit()
+    """Store the samples and fold them into the axis's daily friction features."""
+    write_current_batch(session, axis.id, batch)
+    fold_current_days(session, axis, batch)
+    metrics.count_on_commit(session, metrics.SAMPLES_INGESTED, len(batch))
     return len(batch)
 
 
-def store_samples(session: Session, axis: Axis, batch: CurrentBatch) -> None:
-    """Append samples and fold them into the daily friction features; the caller commits."""
-    write_current_batch(session, axis.id, batch)
-    _fold_current_days(session, axis, batch)
-    metrics.count_on_commit(session, metrics.SAMPLES_INGESTED, len(batch))
-
-
-def _fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None:
-    """Friction days from the current when the batch has it, else from the load in percent."""
-    from shimcast.core.estimation import daily_friction_features
-
+def fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None:
+    """Add a batch's per-day friction features to the stored days (sample-weighted means):
+    from the current when the batch has it, else from the load in percent."""
     in_percent = batch.current_a is None
     magnitude = batch.load_pct if in_percent else batch.current_a
     if magnitude is None:
@@ -187,14 +176,6 @@ def _weighted_median_mean(weight_old: int, previous: float | None, feature) -> t
     weight_new = feature.n_steady
     weighted_sum = (previous or 0.0) * weight_old + feature.friction_current_a * weight_new
     return weight_old + weight_new, weighted_sum / (weight_old + weight_new)
-
-
-def current_days(session: Session, axis: Axis) -> list[CurrentDay]:
-    return list(
-        session.scalars(
-            select(CurrentDay).where(CurrentDay.axis_id == axis.id).order_by(CurrentDay.day)
-        )
-    )
 
 
 SAMPLE_SELECT = (
@@ -298,28 +279,24 @@ def _first_value(*values: float | None) -> float:
     return next((v for v in values if v is not None), math.nan)
 
 
-def record_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
-    """Store an adjustment and re-estimate, in the caller's transaction (no commit)."""
+def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+    """Store an adjustment; the shim now in the worm follows it."""
     row = ShimAdjustment(axis_id=axis.id, **body.model_dump())
     session.add(row)
     # The shim now in the worm follows the change; the recommendation starts from it.
     axis.shim_thickness_mm = max(0.0, axis.shim_thickness_mm + body.shim_change_mm)
     session.flush()
-    estimates.ingest_adjustment(session, axis, row)
     return row
 
 
-def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
-    row = record_adjustment(session, axis, body)
-    session.commit()
-    return row
-
-
-def add_positioning(session: Session, axis: Axis, body) -> PositioningRun:
+def add_positioning(
+    session: Session, axis: Axis, body
+) -> tuple[PositioningRun, BacklashMeasurement]:
     """Evaluate a run per ISO 230-2, store it, and add its mean reversal value B̄ as a reading."""
-    from shimcast.core.iso230 import evaluate
-
-    evaluation = evaluate(body.targets_deg, body.forward, body.backward)
+    try:
+        evaluation = evaluate(body.targets_deg, body.forward, body.backward)
+    except PositioningInputError as error:
+        raise Unprocessable([problem(["body", error.field], str(error))]) from None
     run = PositioningRun(
         axis_id=axis.id,
         measured_at=body.measured_at,
@@ -345,32 +322,37 @@ def add_positioning(session: Session, axis: Axis, body) -> PositioningRun:
     )
     session.add(reading)
     session.flush()
-    estimates.ingest_readings(session, axis, [reading])
     metrics.count_on_commit(session, metrics.READINGS_INGESTED, 1)
-    session.commit()
-    return run
+    return run, reading
 
 
-def add_reversal_readings(
-    session: Session, axis: Axis, columns: dict, detector_options: dict
-) -> dict:
+@dataclass(frozen=True)
+class ReversalReadings:
+    """Readings made from dual-encoder samples, ready for ``add_backlash``, and their account."""
+
+    rows: list[BacklashIn]
+    spreads: list[float | None]
+    report: dict  # the answer's fields but ``accepted`` and ``duplicates``
+
+
+def reversal_readings(axis: Axis, columns: dict, detector_options: dict) -> ReversalReadings:
     """Turn dual-encoder samples into ``reversal_probe`` readings (see docs/reversals.md).
 
     Each reading's idempotency key is its window's time, so re-posting the same samples
     stores nothing twice.
     """
-    from shimcast.core.reversals import detect_reversals, readings_from_reversals
-    from shimcast.fleet.service import drive_of
-
-    reversals = detect_reversals(
-        columns["t"],
-        columns["commanded_deg"],
-        columns["actual_deg"],
-        columns["motor_deg"],
-        drive_of(axis).reduction_ratio,
-        columns.get("current_a"),
-        **detector_options,
-    )
+    try:
+        reversals = detect_reversals(
+            columns["t"],
+            columns["commanded_deg"],
+            columns["actual_deg"],
+            columns["motor_deg"],
+            drive_of(axis).reduction_ratio,
+            columns.get("current_a"),
+            **detector_options,
+        )
+    except ValueError as error:  # the detector's own input checks
+        raise Unprocessable([problem(["body"], str(error))]) from None
     readings = readings_from_reversals(reversals)
     rows = [
         BacklashIn(
@@ -381,9 +363,7 @@ def add_reversal_readings(
         )
         for r in readings
     ]
-    spreads = [r.spread_deg for r in readings]
-    accepted, duplicates = add_backlash(session, axis, rows, spreads) if rows else (0, 0)
-    return {
+    report = {
         "samples": len(columns["t"]),
         "reversals": len(reversals.t_s),
         "accepted_reversals": int(reversals.accepted.sum()),
@@ -396,6 +376,5 @@ def add_reversal_readings(
             }
             for row, r in zip(rows, readings, strict=True)
         ],
-        "accepted": accepted,
-        "duplicates": duplicates,
     }
+    return ReversalReadings(rows, [r.spread_deg for r in readings], report)

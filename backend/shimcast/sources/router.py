@@ -3,10 +3,9 @@
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Response
-from sqlalchemy.orm import Session
 
 from shimcast.auth.dependencies import require_scope
-from shimcast.database import get_session
+from shimcast.database import SessionDep
 from shimcast.fleet.schemas import Serial
 from shimcast.schemas import Id, Offset, Page
 from shimcast.sources import service
@@ -14,7 +13,6 @@ from shimcast.sources.schemas import SourceGapOut, SourceIn, SourceKind, SourceO
 
 router = APIRouter(prefix="/api/v1/sources", tags=["sources"])
 
-SessionDep = Annotated[Session, Depends(get_session)]
 Limit = Annotated[int, Query(ge=1, le=1000)]
 read = [Depends(require_scope("read"))]
 admin = [Depends(require_scope("admin"))]

@@ -10,12 +10,12 @@ import logging
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
-from fastapi import HTTPException, status
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from shimcast.alerts import service as alerts
+from shimcast import pipeline
 from shimcast.database import utcnow
+from shimcast.errors import NotFound, Unprocessable, problem
 from shimcast.fleet.models import Axis, Head
 from shimcast.measurements import service as measurements
 from shimcast.measurements.bulk import CurrentBatch
@@ -48,10 +48,7 @@ def source_view(source: Source, serial: str) -> dict:
 def _head_id(session: Session, serial: str) -> int:
     head_id = session.scalar(select(Head.id).where(Head.serial == serial))
     if head_id is None:
-        raise HTTPException(
-            status.HTTP_422_UNPROCESSABLE_ENTITY,
-            [{"loc": ["body", "serial"], "msg": f"no head {serial!r}", "type": "value_error"}],
-        )
+        raise Unprocessable([problem(["body", "serial"], f"no head {serial!r}")])
     return head_id
 
 
@@ -86,7 +83,7 @@ def _serial(session: Session, source: Source) -> str:
 def get_source(session: Session, source_id: int) -> Source:
     source = session.get(Source, source_id)
     if source is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no source {source_id}")
+        raise NotFound(f"no source {source_id}")
     return source
 
 
@@ -115,18 +112,12 @@ def patch_source(session: Session, source_id: int, body: SourcePatch) -> dict:
     changes = body.model_dump(exclude_unset=True)
     for name in ("url", "axes", "interval_s", "enabled"):
         if name in changes and changes[name] is None:
-            raise HTTPException(
-                status.HTTP_422_UNPROCESSABLE_ENTITY,
-                [{"loc": ["body", name], "msg": "may not be null", "type": "value_error"}],
-            )
+            raise Unprocessable([problem(["body", name], "may not be null")])
     if "url" in changes:
         try:
             _check_url(source.kind, changes["url"])
         except ValueError as error:
-            raise HTTPException(
-                status.HTTP_422_UNPROCESSABLE_ENTITY,
-                [{"loc": ["body", "url"], "msg": str(error), "type": "value_error"}],
-            ) from None
+            raise Unprocessable([problem(["body", "url"], str(error))]) from None
     if "axes" in changes:
         changes["axes"] = _mapping(body.axes)
     if any(name in changes and changes[name] != getattr(source, name) for name in STREAM_FIELDS):
@@ -205,7 +196,7 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
     touched = []
     for name, batch in poll.samples.items():
         if len(batch):
-            measurements.store_samples(session, axes[name], batch)
+            measurements.add_current(session, axes[name], batch)
             touched.append(name)
     for name, readings in poll.readings.items():
         rows = [
@@ -218,9 +209,9 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
             for r in readings
         ]
         if rows:
-            measurements.store_backlash(session, axes[name], rows, [r.spread_deg for r in readings])
+            pipeline.ingest_backlash(session, axes[name], rows, [r.spread_deg for r in readings])
     for name in touched:
-        alerts.on_current_ingested(session, axes[name])
+        pipeline.judge_current(session, axes[name])
     for gap in poll.gaps:
         session.add(SourceGap(source_id=source.id, detected_at=utcnow(), **gap.__dict__))
         log.warning("source %s: %s gap: %s", source.id, gap.kind, gap.message)

@@ -1,0 +1,180 @@
+"""Judge: evaluate the rules of an axis on its estimate summary and keep one open alert per
+(axis, rule) — fire, update in place, resolve — writing the outbox rows of every change.
+
+Runs inside the estimate's transaction, after the estimate stage locked the axis's estimate row.
+It reads the summary the estimate stage produced, the open alerts, and asks the stage's
+``AxisEvidence`` only for what a rule needs (last adjustment, cadence, friction rise).
+"""
+
+from datetime import datetime
+from typing import Protocol
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from shimcast.alerts import rules
+from shimcast.alerts.models import OPEN_STATUSES, Alert
+from shimcast.alerts.outbox import emit, hub_of
+from shimcast.config import Settings, get_settings
+from shimcast.core import estimation
+from shimcast.core.units import SECONDS_PER_DAY
+from shimcast.database import utcnow
+from shimcast.estimates.models import AxisEstimate
+from shimcast.fleet.models import Axis
+
+
+class Evidence(Protocol):
+    """What the judge may ask beyond the summary (``shimcast.estimates.evidence.AxisEvidence``)."""
+
+    @property
+    def last_adjustment_at(self) -> datetime | None: ...
+
+    @property
+    def median_interval_days(self) -> float | None: ...
+
+    def friction_rise(self, window_days: float) -> estimation.FrictionRise | None: ...
+
+
+def settings_of(session: Session) -> Settings:
+    hub = hub_of(session)
+    return hub.settings if hub is not None else get_settings()
+
+
+def thresholds_for(settings: Settings, site: str | None) -> rules.Thresholds:
+    lead_days = settings.alerts_due_lead_days_by_site.get(site or "", settings.alerts_due_lead_days)
+    return rules.Thresholds(
+        due_lead_days=lead_days,
+        planned_lead_days=settings.alerts_planned_lead_days,
+        jump_resolve_days=settings.alerts_jump_resolve_days,
+        over_preload_share=settings.alerts_over_preload_share,
+        stale_cadence_factor=settings.alerts_stale_cadence_factor,
+        stale_min_days=settings.alerts_stale_min_days,
+    )
+
+
+def _open_alerts(session: Session, axis_id: int) -> dict[str, Alert]:
+    rows = session.scalars(
+        select(Alert).where(Alert.axis_id == axis_id, Alert.status.in_(OPEN_STATUSES))
+    )
+    return {alert.rule: alert for alert in rows}
+
+
+def _friction_facts(rise: estimation.FrictionRise | None) -> rules.FrictionRiseFacts | None:
+    if rise is None:
+        return None
+    return rules.FrictionRiseFacts(
+        share=rise.share,
+        sigma_share=rise.sigma_share,
+        before_a=rise.before_a,
+        after_a=rise.after_a,
+        n_before_days=rise.n_before,
+        n_after_days=rise.n_after,
+    )
+
+
+def judge(
+    session: Session,
+    axis: Axis,
+    estimate: AxisEstimate | None,
+    evidence: Evidence,
+    *,
+    with_friction: bool | None = None,
+    now: datetime | None = None,
+) -> None:
+    """Evaluate the rules and apply the lifecycle, in the caller's transaction (no commit).
+
+    ``with_friction`` None: evaluate over_preload only to resolve an open one (it reads the
+    daily friction track); True: always (the current-ingest path and the refresh timer).
+    """
+    now = now or utcnow()
+    settings = settings_of(session)
+    head = axis.head
+    open_alerts = _open_alerts(session, axis.id)
+    facts = rules.AxisFacts(label=f"{head.serial} {axis.name}", limit_deg=axis.backlash_limit_deg)
+    if estimate is not None:
+        facts.backlash_deg = estimate.backlash_deg
+        facts.backlash_sigma_deg = estimate.backlash_sigma_deg
+        facts.due_p10, facts.due_p50, facts.due_p90 = (
+            estimate.due_p10,
+            estimate.due_p50,
+            estimate.due_p90,
+        )
+        facts.last_step_at = estimate.last_step_at
+        facts.last_measured_at = estimate.last_measured_at
+    if with_friction is None:
+        with_friction = "over_preload" in open_alerts
+    if facts.last_step_at is not None or with_friction:
+        facts.last_adjustment_at = evidence.last_adjustment_at
+    if with_friction:
+        facts.friction_evaluated = True
+        facts.friction_rise = _friction_facts(
+            evidence.friction_rise(settings.alerts_friction_window_days)
+        )
+    if facts.last_measured_at is not None:
+        age_days = (now - facts.last_measured_at).total_seconds() / SECONDS_PER_DAY
+        if age_days > settings.alerts_stale_min_days:
+            facts.median_interval_days = evidence.median_interval_days
+            facts.cadence_known = True
+    findings = rules.evaluate(facts, thresholds_for(settings, head.site), now)
+    apply_findings(session, axis, open_alerts, findings, now)
+
+
+def apply_findings(
+    session: Session,
+    axis: Axis,
+    open_alerts: dict[str, Alert],
+    findings: dict[str, rules.Finding],
+    now: datetime,
+) -> None:
+    """Fire new conditions, update still-true ones in place, resolve cleared ones."""
+    for rule, finding in findings.items():
+        alert = open_alerts.get(rule)
+        if finding.active and alert is None:
+            alert = Alert(
+                axis_id=axis.id,
+                rule=rule,
+                severity=rules.RULE_SEVERITY[rule],
+                status="firing",
+                summary=finding.summary,
+                details=finding.details,
+                started_at=now,
+                updated_at=now,
+            )
+            session.add(alert)
+            session.flush()
+            emit(session, axis, alert, "alert.firing", now)
+        elif finding.active:
+            if alert.details != finding.details or alert.summary != finding.summary:
+                alert.details = finding.details
+                alert.summary = finding.summary
+                alert.updated_at = now
+        elif alert is not None:
+            _resolve(session, axis, alert, finding.reason, now)
+
+
+def _resolve(session: Session, axis: Axis, alert: Alert, reason: str, now: datetime) -> None:
+    alert.status = "resolved"
+    alert.resolved_at = now
+    alert.updated_at = now
+    alert.details = {**(alert.details or {}), "resolution": reason}
+    emit(session, axis, alert, "alert.resolved", now)
+
+
+def resolve_answered(session: Session, axis: Axis, reason: str) -> list[int]:
+    """Resolve the axis's open alerts an adjustment answers (``rules.ANSWERED_BY_ADJUSTMENT``),
+    in the caller's transaction. Returns their ids.
+
+    Called before the adjustment is stored: the judgement that follows it fires a new alert if
+    the condition still holds after the work, so nothing the estimate says is hidden.
+    """
+    # Serialise with the estimate stage's writers of this axis (PostgreSQL row lock).
+    session.get(AxisEstimate, axis.id, with_for_update=True)
+    now = utcnow()
+    answered = [
+        alert
+        for alert in _open_alerts(session, axis.id).values()
+        if alert.rule in rules.ANSWERED_BY_ADJUSTMENT
+    ]
+    for alert in answered:
+        _resolve(session, axis, alert, reason, now)
+    return sorted(alert.id for alert in answered)

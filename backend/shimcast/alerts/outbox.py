@@ -1,0 +1,85 @@
+"""Notify: write an alert event and its webhook outbox rows in the caller's transaction, and hand
+committed events to the app's ``AlertHub`` (SSE subscribers, outbox workers) after the commit.
+
+``install`` is called by ``create_app`` on the app's own sessionmaker, so only the app's sessions
+publish; a session without a hub (CLI, stand-alone workers) writes the rows and publishes nothing.
+"""
+
+import uuid
+from datetime import datetime
+
+from sqlalchemy import event, select
+from sqlalchemy.orm import Session, sessionmaker
+
+from shimcast.alerts.hub import AlertHub
+from shimcast.alerts.models import (
+    SEVERITY_RANK,
+    Alert,
+    AlertEvent,
+    WebhookDelivery,
+    WebhookSubscription,
+)
+from shimcast.alerts.schemas import alert_json
+from shimcast.fleet.models import Axis
+
+HUB_KEY = "alerts_hub"
+PENDING_KEY = "alerts_pending"
+
+
+def hub_of(session: Session) -> AlertHub | None:
+    return session.info.get(HUB_KEY)
+
+
+def _subscribed(subscription: WebhookSubscription, severity: str, site: str | None) -> bool:
+    if SEVERITY_RANK[severity] < SEVERITY_RANK[subscription.min_severity]:
+        return False
+    return subscription.site is None or subscription.site == site
+
+
+def emit(session: Session, axis: Axis, alert: Alert, event_type: str, now: datetime) -> None:
+    """Write the event and its outbox rows; queue the in-process publication for after commit."""
+    head = axis.head
+    message = {"type": event_type, "alert": alert_json(alert, head.serial, axis.name, head.site)}
+    row = AlertEvent(
+        uid=uuid.uuid4().hex, alert_id=alert.id, type=event_type, payload=message, created_at=now
+    )
+    session.add(row)
+    session.flush()
+    deliveries = [
+        WebhookDelivery(
+            event_id=row.id,
+            subscription_id=subscription.id,
+            webhook_id=f"msg_{row.uid}_{subscription.id}",
+            status="pending",
+            attempts=0,
+            next_attempt_at=now,
+            created_at=now,
+        )
+        for subscription in session.scalars(select(WebhookSubscription))
+        if _subscribed(subscription, alert.severity, head.site)
+    ]
+    session.add_all(deliveries)
+    if hub_of(session) is not None:
+        session.info.setdefault(PENDING_KEY, []).append((message, bool(deliveries)))
+
+
+def _publish_committed(session: Session) -> None:
+    pending = session.info.pop(PENDING_KEY, None)
+    hub = hub_of(session)
+    if not pending or hub is None:
+        return
+    for message, _ in pending:
+        hub.publish(message)
+    if any(has_deliveries for _, has_deliveries in pending):
+        hub.wake_workers()
+
+
+def _discard_rolled_back(session: Session) -> None:
+    session.info.pop(PENDING_KEY, None)
+
+
+def install(maker: sessionmaker[Session], hub: AlertHub) -> None:
+    """Sessions of ``maker`` carry the hub and publish their committed events to it."""
+    maker.configure(info={HUB_KEY: hub})
+    event.listen(maker, "after_commit", _publish_committed)
+    event.listen(maker, "after_rollback", _discard_rolled_back)

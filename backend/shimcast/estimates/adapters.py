@@ -1,0 +1,117 @@
+"""Rows in, core values out: stored readings, adjustments, daily friction and tuning become the
+pure ``shimcast.core.estimation`` types, and core times (days since the epoch) become datetimes."""
+
+from datetime import UTC, datetime
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from shimcast.core import estimation
+from shimcast.core.mechanics import backlash_removed_deg
+from shimcast.core.units import SECONDS_PER_DAY
+from shimcast.database import utcnow
+from shimcast.estimates.models import AxisEstimate, FilterTuning
+from shimcast.fleet.models import Axis
+from shimcast.fleet.service import drive_of
+from shimcast.measurements.models import BacklashMeasurement, CurrentDay, ShimAdjustment
+
+
+def to_day(moment: datetime) -> float:
+    return moment.timestamp() / SECONDS_PER_DAY
+
+
+def from_day(t_day: float | None) -> datetime | None:
+    if t_day is None:
+        return None
+    return datetime.fromtimestamp(t_day * SECONDS_PER_DAY, UTC)
+
+
+def to_reading(row: BacklashMeasurement) -> estimation.Reading:
+    return estimation.Reading(
+        t_day=to_day(row.measured_at),
+        backlash_deg=row.backlash_deg,
+        method=row.method,
+        temperature_c=row.temperature_c,
+    )
+
+
+def removed_by_shim_deg(axis: Axis, shim_change_mm: float) -> float:
+    """Backlash a shim change closes, by the axis's shim model; a thinner shim (< 0) closes it."""
+    drive = drive_of(axis)
+    return backlash_removed_deg(
+        -shim_change_mm,
+        drive.effective_wheel_pitch_radius_mm,
+        drive.lead_angle_deg,
+        drive.shim_model,
+    )
+
+
+def to_adjustment(axis: Axis, row: ShimAdjustment) -> estimation.Adjustment:
+    return estimation.Adjustment(
+        t_day=to_day(row.performed_at),
+        removed_deg=removed_by_shim_deg(axis, row.shim_change_mm),
+        backlash_after_deg=row.backlash_after_deg,
+    )
+
+
+def current_params(session: Session) -> estimation.FilterParams:
+    tuning = session.scalar(select(FilterTuning).order_by(FilterTuning.id.desc()).limit(1))
+    if tuning is None:
+        return estimation.DEFAULT_PARAMS
+    return estimation.FilterParams.from_dict(tuning.params)
+
+
+def stored_state(row: AxisEstimate | None) -> estimation.AxisFilterState | None:
+    if row is None or row.filter_state is None:
+        return None
+    return estimation.AxisFilterState.from_dict(row.filter_state)
+
+
+def axis_events(session: Session, axis: Axis):
+    """The axis's readings and adjustments, oldest first: the replay's input."""
+    readings_rows = session.scalars(
+        select(BacklashMeasurement)
+        .where(BacklashMeasurement.axis_id == axis.id)
+        .order_by(BacklashMeasurement.measured_at, BacklashMeasurement.id)
+    ).all()
+    adjustment_rows = session.scalars(
+        select(ShimAdjustment)
+        .where(ShimAdjustment.axis_id == axis.id)
+        .order_by(ShimAdjustment.performed_at, ShimAdjustment.id)
+    ).all()
+    return readings_rows, adjustment_rows
+
+
+def forecast_for(
+    axis: Axis,
+    state: estimation.AxisFilterState | None,
+    params: estimation.FilterParams,
+    as_of: datetime | None = None,
+) -> estimation.Forecast | None:
+    if state is None:
+        return None
+    as_of_day = to_day(as_of or utcnow())
+    return estimation.forecast(state, params, axis.backlash_limit_deg, max(as_of_day, state.t_day))
+
+
+def friction_track(session: Session, axis: Axis) -> estimation.FrictionTrack | None:
+    """The friction level tracked over the axis's daily current features (None without any)."""
+    days = list(
+        session.scalars(
+            select(CurrentDay).where(CurrentDay.axis_id == axis.id).order_by(CurrentDay.day)
+        )
+    )
+    # Amperes when any day has them; an axis whose connector reports only the drive load in
+    # percent is tracked in percent (over_preload compares a relative rise, so either serves).
+    in_amperes = any(d.friction_current_a is not None for d in days)
+    features = [
+        estimation.DailyFriction(
+            t_day=float(d.day),
+            friction_current_a=d.friction_current_a if in_amperes else d.friction_load_pct,
+            duty_a_deg=d.duty_a_deg,
+            n_samples=d.n_samples,
+            n_steady=d.n_constant_velocity if in_amperes else d.n_steady_load,
+        )
+        for d in days
+    ]
+    return estimation.track_friction(features) if features else None

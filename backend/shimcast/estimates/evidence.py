@@ -1,0 +1,65 @@
+"""What the alert rules may ask of an axis beyond its stored summary, read by the estimate stage.
+
+The pipeline hands an ``AxisEvidence`` to the judge with the summary; the judge asks only for what
+a rule needs (each answer is one small indexed query or the daily friction track), so the alert
+rules never read raw ingest rows themselves.
+"""
+
+import statistics
+from datetime import datetime
+from functools import cached_property
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from shimcast.core import estimation
+from shimcast.core.units import SECONDS_PER_DAY
+from shimcast.estimates.adapters import friction_track, to_day
+from shimcast.fleet.models import Axis
+from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
+
+CADENCE_READINGS = 51  # the last 50 intervals set the axis's expected cadence
+
+
+class AxisEvidence:
+    """Lazy, cached answers about one axis inside the caller's transaction."""
+
+    def __init__(self, session: Session, axis: Axis):
+        self.session, self.axis = session, axis
+
+    @cached_property
+    def last_adjustment_at(self) -> datetime | None:
+        return self.session.scalar(
+            select(ShimAdjustment.performed_at)
+            .where(ShimAdjustment.axis_id == self.axis.id)
+            .order_by(ShimAdjustment.performed_at.desc())
+            .limit(1)
+        )
+
+    @cached_property
+    def median_interval_days(self) -> float | None:
+        """Median gap between the axis's last 51 readings, in days; None below three readings."""
+        times = self.session.scalars(
+            select(BacklashMeasurement.measured_at)
+            .where(BacklashMeasurement.axis_id == self.axis.id)
+            .order_by(BacklashMeasurement.measured_at.desc())
+            .limit(CADENCE_READINGS)
+        ).all()
+        if len(times) < 3:
+            return None
+        gaps = [
+            (a - b).total_seconds() / SECONDS_PER_DAY
+            for a, b in zip(times, times[1:], strict=False)
+        ]
+        return statistics.median(gaps)
+
+    def friction_rise(self, window_days: float) -> estimation.FrictionRise | None:
+        """Friction after the last adjustment against before it (None: no adjustment or too few
+        friction days around it)."""
+        adjusted_at = self.last_adjustment_at
+        if adjusted_at is None:
+            return None
+        track = friction_track(self.session, self.axis)
+        if track is None:
+            return None
+        return estimation.friction_rise_after(track, to_day(adjusted_at), window_days)

@@ -1,0 +1,311 @@
+"""Read views of the estimates: forecast, trend history, shim recommendation (nothing written)."""
+
+import math
+import statistics
+from datetime import datetime
+
+import numpy as np
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+from tsdownsample import MinMaxLTTBDownsampler
+
+from shimcast.core import estimation
+from shimcast.core.mechanics import (
+    axial_force_n,
+    backlash_linear_mm,
+    clamping_force_required_n,
+    round_to_step_mm,
+    shim_delta_mm,
+    tangential_force_n,
+    thermal_expansion_mm,
+)
+from shimcast.database import utcnow
+from shimcast.estimates.adapters import (
+    axis_events,
+    current_params,
+    forecast_for,
+    friction_track,
+    from_day,
+    stored_state,
+    to_adjustment,
+    to_day,
+    to_reading,
+)
+from shimcast.estimates.models import AxisEstimate
+from shimcast.fleet.models import Axis
+from shimcast.fleet.service import drive_of
+from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
+
+TARGET_RESIDUAL_SHARE = 0.1
+"""Backlash to leave after an adjustment, as a share of the limit: closing the mesh to zero
+would preload the worm against the wheel (friction, heat, wear), so the target keeps a margin."""
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    return value if value is not None and math.isfinite(value) else None
+
+
+def forecast_view(session: Session, axis: Axis) -> dict:
+    """The forecast at the present time from the stored state (read only: nothing is written)."""
+    params = current_params(session)
+    estimate = session.get(AxisEstimate, axis.id)
+    state = stored_state(estimate)
+    now = utcnow()
+    forecast = forecast_for(axis, state, params, now)
+    return _forecast_dict(axis, forecast, estimate.n_readings if estimate else 0, now)
+
+
+def _forecast_dict(axis: Axis, forecast, n_readings: int, now: datetime) -> dict:
+    if forecast is None:
+        return {
+            "as_of": now,
+            "backlash_deg": None,
+            "backlash_sigma_deg": None,
+            "growth_deg_per_day": None,
+            "growth_sigma_deg_per_day": None,
+            "limit_deg": axis.backlash_limit_deg,
+            "status": "unknown",
+            "due": None,
+            "due_reason": "insufficient_data",
+            "thermal_deg_per_k": None,
+            "n_readings": n_readings,
+        }
+    due = None
+    if forecast.due_p50_day is not None:
+        due = {
+            "p10": from_day(forecast.due_p10_day),
+            "p50": from_day(forecast.due_p50_day),
+            "p90": from_day(forecast.due_p90_day),
+        }
+    return {
+        "as_of": from_day(forecast.as_of_day),
+        "backlash_deg": forecast.backlash_deg,
+        "backlash_sigma_deg": forecast.backlash_sigma_deg,
+        "growth_deg_per_day": forecast.growth_deg_per_day,
+        "growth_sigma_deg_per_day": forecast.growth_sigma_deg_per_day,
+        "limit_deg": forecast.limit_deg,
+        "status": estimation.axis_status(forecast, n_readings, to_day(now)),
+        "due": due,
+        "due_reason": forecast.due_reason,
+        "thermal_deg_per_k": _finite_or_none(forecast.thermal_deg_per_k),
+        "n_readings": n_readings,
+    }
+
+
+def _decimation_index(t_day, values, max_points: int):
+    if len(t_day) <= max_points:
+        return None
+    index = MinMaxLTTBDownsampler().downsample(
+        np.asarray(t_day, dtype=np.float64), np.asarray(values, dtype=np.float64), n_out=max_points
+    )
+    return np.sort(index)
+
+
+def history_view(session: Session, axis: Axis, max_points: int = 5000) -> dict:
+    """Everything the axis trend draws, columnar, thinned to ``max_points`` per trace."""
+    params = current_params(session)
+    readings_rows, adjustment_rows = axis_events(session, axis)
+    readings = [to_reading(r) for r in readings_rows]
+    result = estimation.history(readings, [to_adjustment(axis, a) for a in adjustment_rows], params)
+    now = utcnow()
+    forecast = forecast_for(axis, result.state, params, now)
+    index = _decimation_index(result.t_day, result.smoothed_deg, max_points)
+
+    def column(values):
+        values = list(values)
+        return values if index is None else [values[i] for i in index]
+
+    times = column(from_day(t) for t in result.t_day)
+    view = {
+        "serial": axis.head.serial,
+        "axis": axis.name,
+        "limit_deg": axis.backlash_limit_deg,
+        "decimated": index is not None,
+        "readings": {
+            "t": times,
+            "backlash_deg": column(result.measured_deg.tolist()),
+            "method": column(result.method),
+            "temperature_c": column(result.temperature_c),
+            "outlier": column(bool(v) for v in result.outlier),
+        },
+        "filtered": {
+            "t": times,
+            "backlash_deg": column(result.filtered_deg.tolist()),
+            "sigma_deg": column(result.filtered_sigma_deg.tolist()),
+        },
+        "smoothed": {
+            "t": times,
+            "backlash_deg": column(result.smoothed_deg.tolist()),
+            "sigma_deg": column(result.smoothed_sigma_deg.tolist()),
+            "growth_deg_per_day": column(result.smoothed_growth_deg_per_day.tolist()),
+        },
+        "steps": [from_day(t) for t in result.step_t_day],
+        "adjustments": [
+            {
+                "performed_at": a.performed_at,
+                "shim_change_mm": a.shim_change_mm,
+                "backlash_before_deg": a.backlash_before_deg,
+                "backlash_after_deg": a.backlash_after_deg,
+                "technician": a.technician,
+            }
+            for a in adjustment_rows
+        ],
+        "forecast": _forecast_dict(axis, forecast, len(readings), now),
+        "fan": None,
+        "friction": None,
+    }
+    if forecast is not None and forecast.fan_t_day:
+        view["fan"] = {
+            "t": [from_day(t) for t in forecast.fan_t_day],
+            "p10_deg": forecast.fan_p10_deg,
+            "p50_deg": forecast.fan_p50_deg,
+            "p90_deg": forecast.fan_p90_deg,
+        }
+    track = friction_track(session, axis)
+    if track is not None:
+        view["friction"] = {
+            "t": [from_day(float(t)) for t in track.t_day],
+            "friction_current_a": track.friction_a.tolist(),
+            "level_a": track.level_a.tolist(),
+            "sigma_a": track.sigma_a.tolist(),
+        }
+    return view
+
+
+def _drive_type_axes(session: Session, axis: Axis):
+    return select(Axis.id).where(
+        Axis.lead_mm == axis.lead_mm,
+        Axis.pitch_diameter_mm == axis.pitch_diameter_mm,
+        Axis.worm_starts == axis.worm_starts,
+        Axis.wheel_teeth == axis.wheel_teeth,
+    )
+
+
+def learned_sensitivity(session: Session, axis: Axis):
+    """Shim mm per degree removed, fitted on this axis, else on the fleet's axes of its drive type.
+
+    Returns (sensitivity, source) where source is "axis" or "fleet", or (None, None).
+    """
+    for source, axis_filter in (
+        ("axis", ShimAdjustment.axis_id == axis.id),
+        ("fleet", ShimAdjustment.axis_id.in_(_drive_type_axes(session, axis))),
+    ):
+        rows = session.execute(
+            select(
+                ShimAdjustment.shim_change_mm,
+                ShimAdjustment.backlash_before_deg,
+                ShimAdjustment.backlash_after_deg,
+            ).where(axis_filter)
+        ).all()
+        # Closing the clearance is a thinner shim: fit on the closing amount so the slope is > 0.
+        fit = estimation.fit_shim_sensitivity((-change, b, a) for change, b, a in rows)
+        if fit is not None and fit.well_determined and fit.mm_per_deg > 0:
+            return fit, source
+    return None, None
+
+
+def shim_view(session: Session, axis: Axis) -> dict:
+    drive = drive_of(axis)
+    forecast = forecast_view(session, axis)
+    r_p_mm = drive.effective_wheel_pitch_radius_mm
+    lambda_deg = drive.lead_angle_deg
+    backlash = forecast["backlash_deg"]
+    sigma = forecast["backlash_sigma_deg"] or 0.0
+    notes: list[str] = []
+    target_residual = TARGET_RESIDUAL_SHARE * axis.backlash_limit_deg
+    if backlash is None:
+        notes.append("Too few readings for an estimate: no shim change is recommended yet.")
+        backlash = 0.0
+    remove = max(0.0, backlash - target_residual)
+    remove_conservative = max(0.0, backlash - 2.0 * sigma - target_residual)
+
+    fit, source = learned_sensitivity(session, axis)
+    model_mm_per_deg = shim_delta_mm(1.0, r_p_mm, lambda_deg, drive.shim_model)
+    if fit is not None:
+        mm_per_deg = fit.mm_per_deg
+        notes.append(
+            f"Shim sensitivity learned from {fit.n} adjustments ({source}): "
+            f"{fit.mm_per_deg:.3f} ± {fit.sigma_mm_per_deg:.3f} mm/deg, "
+            f"used instead of the {drive.shim_model} model's {model_mm_per_deg:.3f} mm/deg."
+        )
+    else:
+        mm_per_deg = model_mm_per_deg
+    delta = mm_per_deg * remove
+    delta_conservative = mm_per_deg * remove_conservative
+    step = axis.shim_step_mm
+    shim_now = axis.shim_thickness_mm
+    shim_new = round_to_step_mm(max(0.0, shim_now - delta), step)
+    if shim_now - delta < 0:
+        notes.append("The shim needed is thinner than zero: the worm pair is worn out; replace it.")
+    if drive.shim_model == "lead_angle":
+        notes.append(
+            "lead_angle model (the article's Δx = β·r_p/tan λ) asks for 1/tan λ = "
+            f"{1 / math.tan(math.radians(lambda_deg)):.1f}× the axial "
+            "pitch model's shim and over-preloads a real split worm."
+        )
+    f_t = tangential_force_n(axis.rated_torque_nm, r_p_mm)
+    f_a = axial_force_n(f_t, axis.pressure_angle_deg, lambda_deg)
+    f_c = clamping_force_required_n(f_a, axis.friction_coefficient)
+    clamping_ok = f_c <= axis.clamping_force_capacity_n
+    if not clamping_ok:
+        notes.append(
+            f"The expansion sleeve's {axis.clamping_force_capacity_n:,.0f} N is below the "
+            f"{f_c:,.0f} N needed at rated torque: the shim may creep under load."
+        )
+    operating_c = _operating_temperature_c(session, axis)
+    if operating_c is not None:
+        growth_mm = thermal_expansion_mm(
+            axis.thermal_expansion_per_k, axis.worm_length_mm, operating_c - 20.0
+        )
+        notes.append(
+            f"At the axis's typical {operating_c:.1f} °C the worm is {growth_mm * 1000:.1f} µm "
+            f"longer than at 20 °C (ΔL = α·L0·ΔT); shim at a settled temperature."
+        )
+    shim_new_conservative = round_to_step_mm(max(0.0, shim_now - delta_conservative), step)
+    if remove == 0.0 and forecast["backlash_deg"] is not None:
+        notes.append("Backlash is within the target residual: no shim change needed.")
+    return {
+        "backlash_deg": backlash,
+        "backlash_sigma_deg": sigma,
+        "target_residual_deg": target_residual,
+        "remove_deg": remove,
+        "remove_conservative_deg": remove_conservative,
+        "model": drive.shim_model,
+        "lead_angle_deg": lambda_deg,
+        "backlash_linear_mm": backlash_linear_mm(backlash, r_p_mm),  # δ = β·r_p, now
+        "shim_delta_mm": delta,
+        "shim_delta_conservative_mm": delta_conservative,
+        "shim_now_mm": shim_now,
+        "shim_new_mm": shim_new,
+        "shim_new_conservative_mm": shim_new_conservative,
+        # The adjustments' sign: negative = thinner; rounded to shed float noise (nm are moot).
+        "shim_change_mm": round(shim_new - shim_now, 9),
+        "shim_change_conservative_mm": round(shim_new_conservative - shim_now, 9),
+        "step_mm": step,
+        "tangential_force_n": f_t,
+        "axial_force_n": f_a,
+        "clamping_force_required_n": f_c,
+        "clamping_force_capacity_n": axis.clamping_force_capacity_n,
+        "clamping_ok": clamping_ok,
+        "learned_mm_per_deg": fit.mm_per_deg if fit is not None else None,
+        "learned_sigma_mm_per_deg": fit.sigma_mm_per_deg if fit is not None else None,
+        "learned_n": fit.n if fit is not None else None,
+        "sensitivity_source": source or "model",
+        "model_mm_per_deg": model_mm_per_deg,
+        "operating_temperature_c": operating_c,
+        "notes": notes,
+    }
+
+
+def _operating_temperature_c(session: Session, axis: Axis) -> float | None:
+    """Median temperature of the axis's last 20 readings that carry one."""
+    temperatures = session.scalars(
+        select(BacklashMeasurement.temperature_c)
+        .where(
+            BacklashMeasurement.axis_id == axis.id,
+            BacklashMeasurement.temperature_c.is_not(None),
+        )
+        .order_by(BacklashMeasurement.measured_at.desc())
+        .limit(20)
+    ).all()
+    return statistics.median(temperatures) if temperatures else None

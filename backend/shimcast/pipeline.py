@@ -1,0 +1,134 @@
+"""A write's one way through the shell: store → estimate → judge → notify, forward only.
+
+Each stage gets the result of the one before and calls nothing earlier:
+
+    measurements.service   store the rows                  → the rows stored
+    estimates.service      update the axis's filter state  → the estimate summary (row locked)
+    alerts.lifecycle       judge the summary by the rules  → alert changes + outbox rows
+    alerts.outbox          after commit: SSE + webhook workers
+
+This module is the only one that knows the order. Each ``add_…`` function, ``replace_drive``,
+``refresh_axis`` and ``retune`` is one transaction and commits it, so a write answered 2xx is
+stored, estimated and judged, or none of it is; ``ingest_backlash``, ``ingest_adjustment``,
+``judge_current`` and ``rerun_axis`` leave the commit to a caller that writes more in the same
+transaction (a connector's poll, a completed job, a bulk loader).
+"""
+
+from sqlalchemy.orm import Session
+
+from shimcast.alerts import lifecycle
+from shimcast.core.estimation import FilterParams
+from shimcast.estimates import service as estimates
+from shimcast.estimates.evidence import AxisEvidence
+from shimcast.estimates.models import AxisEstimate
+from shimcast.fleet import service as fleet
+from shimcast.fleet.models import Axis
+from shimcast.fleet.schemas import DriveIn
+from shimcast.measurements import service as measurements
+from shimcast.measurements.bulk import CurrentBatch
+from shimcast.measurements.models import PositioningRun, ShimAdjustment
+from shimcast.measurements.schemas import AdjustmentIn, BacklashIn
+
+
+def _judge(
+    session: Session, axis: Axis, estimate: AxisEstimate, *, with_friction: bool | None = None
+) -> None:
+    evidence = AxisEvidence(session, axis)
+    lifecycle.judge(session, axis, estimate, evidence, with_friction=with_friction)
+
+
+def ingest_backlash(
+    session: Session,
+    axis: Axis,
+    rows: list[BacklashIn],
+    spreads: list[float | None] | None = None,
+) -> tuple[int, int]:
+    """Store readings (a known ``key`` is a duplicate), estimate, judge; the caller commits."""
+    stored, duplicates = measurements.add_backlash(session, axis, rows, spreads)
+    if stored:  # duplicates only: the estimate did not change, nothing to judge
+        _judge(session, axis, estimates.ingest_readings(session, axis, stored))
+    return len(stored), duplicates
+
+
+def judge_current(session: Session, axis: Axis) -> None:
+    """Judge an axis on its daily friction features after current was stored; no commit."""
+    _judge(session, axis, estimates.estimate_row(session, axis), with_friction=True)
+
+
+def add_backlash(
+    session: Session,
+    axis: Axis,
+    rows: list[BacklashIn],
+    spreads: list[float | None] | None = None,
+) -> tuple[int, int]:
+    """``ingest_backlash`` in a transaction of its own: (accepted, duplicates)."""
+    accepted, duplicates = ingest_backlash(session, axis, rows, spreads)
+    session.commit()
+    return accepted, duplicates
+
+
+def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
+    """Store motor current and its daily friction features; judge over_preload on them."""
+    accepted = measurements.add_current(session, axis, batch)
+    judge_current(session, axis)
+    session.commit()
+    return accepted
+
+
+def add_positioning(session: Session, axis: Axis, body) -> PositioningRun:
+    run, reading = measurements.add_positioning(session, axis, body)
+    _judge(session, axis, estimates.ingest_readings(session, axis, [reading]))
+    session.commit()
+    return run
+
+
+def add_reversal_readings(
+    session: Session, axis: Axis, columns: dict, detector_options: dict
+) -> dict:
+    made = measurements.reversal_readings(axis, columns, detector_options)
+    accepted, duplicates = (
+        add_backlash(session, axis, made.rows, made.spreads) if made.rows else (0, 0)
+    )
+    return {**made.report, "accepted": accepted, "duplicates": duplicates}
+
+
+def ingest_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+    """Store an adjustment, estimate, judge; the caller commits (a completed job adds its own)."""
+    row = measurements.add_adjustment(session, axis, body)
+    _judge(session, axis, estimates.ingest_adjustment(session, axis, row))
+    return row
+
+
+def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+    row = ingest_adjustment(session, axis, body)
+    session.commit()
+    return row
+
+
+def replace_drive(session: Session, axis: Axis, body: DriveIn) -> Axis:
+    """A new drive changes the shim model under every adjustment: re-run the axis."""
+    fleet.replace_drive(session, axis, body)
+    _judge(session, axis, estimates.rerun_axis(session, axis))
+    session.commit()
+    return axis
+
+
+def refresh_axis(session: Session, axis: Axis) -> None:
+    """The timer's pass over one axis: the summary at the present time, every rule evaluated."""
+    _judge(session, axis, estimates.refresh_axis(session, axis), with_friction=True)
+    session.commit()
+
+
+def rerun_axis(session: Session, axis: Axis, params: FilterParams | None = None) -> None:
+    """Replay and judge one axis without committing: bulk loaders batch many axes a transaction."""
+    _judge(session, axis, estimates.rerun_axis(session, axis, params))
+
+
+def retune(session: Session) -> FilterParams:
+    """Refit the filter's noise levels on the fleet, then re-run and judge every axis, one
+    transaction per axis, so ingest waits for at most one axis's replay."""
+    params, axes = estimates.fit_fleet_params(session)
+    for axis in axes:
+        _judge(session, axis, estimates.rerun_axis(session, axis, params))
+        session.commit()
+    return params

@@ -1,6 +1,7 @@
 """Alembic environment: the URL comes from the caller's config or SHIMCAST_DATABASE_URL."""
 
 from alembic import context
+from sqlalchemy import text
 
 from shimcast.config import get_settings
 from shimcast.database import make_engine
@@ -8,6 +9,7 @@ from shimcast.migrate import include_name
 from shimcast.models import metadata
 
 config = context.config
+MIGRATION_LOCK = int.from_bytes(b"SHIMMIGR", "big") - 2**63
 
 
 def database_url() -> str:
@@ -40,6 +42,10 @@ def _run(connection) -> None:
         include_name=include_name,
     )
     with context.begin_transaction():
+        if connection.dialect.name == "postgresql":
+            # Replicas starting together migrate one after the other: the second waits here,
+            # then finds the schema at the head and does nothing.
+            connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": MIGRATION_LOCK})
         context.run_migrations()
 
 

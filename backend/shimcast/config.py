@@ -26,6 +26,17 @@ class Settings(BaseSettings):
     current_partitions_ahead_months: int = Field(
         default=2, ge=1, le=24, description="PostgreSQL: monthly partitions created this far ahead."
     )
+    samples_upkeep_interval_s: float = Field(
+        default=3600.0,
+        ge=0,
+        description="Create motor-current partitions ahead and apply the retention this often "
+        "(also once when a replica becomes leader; 0: never).",
+    )
+    leader_poll_s: float = Field(
+        default=2.0,
+        gt=0,
+        description="PostgreSQL: how often a replica tries to become the periodic-jobs leader.",
+    )
     log_format: Literal["json", "text"] = Field(
         default="json", description="`shimcast serve` logs one JSON object a line, or text."
     )

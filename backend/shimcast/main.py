@@ -7,6 +7,7 @@ from fastapi.staticfiles import StaticFiles
 
 from shimcast import __version__, errors
 from shimcast.alerts import outbox
+from shimcast.alerts.fanout import Listener
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.router import router as alerts_router
 from shimcast.calc.router import router as calc_router
@@ -30,10 +31,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     engine = make_engine(settings.database_url)
     instrument_pool(engine)
     hub = AlertHub(settings)
+    listener: Listener | None = None
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
-        periodic = Periodic(app.state.sessionmaker, settings, hub)
+        periodic = Periodic(app.state.sessionmaker, settings, hub, listener)
         periodic.start()
         try:
             yield
@@ -54,6 +56,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # The app's sessions carry the hub: committed alert events reach SSE and wake the workers.
     outbox.install(app.state.sessionmaker, hub)
     app.state.alerts_hub = hub
+    if not hub.local_fanout:  # PostgreSQL: events of every replica arrive through NOTIFY
+        listener = Listener(settings.database_url, app.state.sessionmaker, hub)
+    app.state.alerts_listener = listener
     errors.install(app)
     app.add_middleware(RequestContextMiddleware)
     for router in (

@@ -4,23 +4,30 @@
 - the refresh timer: every ``alerts_refresh_interval_s`` each axis's summary is re-derived at the
   present time and judged, so time-based rules (due dates, stale data) fire without new readings;
 - the tuning timer: every ``tune_interval_s`` the filter's noise levels are refitted by maximum
-  innovation likelihood over the fleet's history and every axis is re-run with them.
-Both timers work one transaction per axis, so ingest keeps going meanwhile.
+  innovation likelihood over the fleet's history and every axis is re-run with them;
+- the samples upkeep: every ``samples_upkeep_interval_s`` monthly partitions of motor current are
+  created ahead and the retention applied (``measurements.partitions``);
+- the alert event listener (PostgreSQL): events committed by any replica reach this one's hub.
+The refresh and tuning timers work one transaction per axis, so ingest keeps going meanwhile.
+The three timers run in the leader only.
 """
 
 import asyncio
 import logging
 import threading
+from functools import partial
 
-import anyio
 from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
 
 from shimcast import pipeline
 from shimcast.alerts.delivery import worker_loop
+from shimcast.alerts.fanout import Listener, libpq_url
 from shimcast.alerts.hub import AlertHub
 from shimcast.config import Settings
 from shimcast.fleet.models import Axis
+from shimcast.leader import Leadership, every
+from shimcast.measurements import partitions
 
 log = logging.getLogger(__name__)
 
@@ -53,54 +60,71 @@ def tune_once(maker: sessionmaker[Session]) -> None:
     )
 
 
-async def _refresh_periodically(
-    maker: sessionmaker[Session], interval_s: float, stop: threading.Event
-) -> None:
-    while True:
-        await asyncio.sleep(interval_s)
-        try:
-            await anyio.to_thread.run_sync(refresh_all, maker, stop)
-        except Exception:
-            log.exception("refreshing the axes for time-based alerts failed")
-
-
-async def _tune_periodically(maker: sessionmaker[Session], interval_s: float) -> None:
-    while True:
-        await asyncio.sleep(interval_s)
-        try:
-            await asyncio.to_thread(tune_once, maker)
-        except Exception:  # a failed fit keeps the previous parameters; try again next time
-            log.exception("filter tuning failed")
+def maintain_samples(maker: sessionmaker[Session], settings: Settings) -> None:
+    """Motor-current upkeep: partitions ahead (PostgreSQL) and retention, if one is set."""
+    with maker.begin() as session:
+        connection = session.connection()
+        if connection.dialect.name == "postgresql":
+            created = partitions.upkeep(connection, settings.current_partitions_ahead_months)
+            if created:
+                log.info("current_samples: partitions created for %s", created)
+    if settings.current_retention_days is not None:
+        with maker.begin() as session:
+            dropped, deleted = partitions.apply_retention(
+                session.connection(), settings.current_retention_days
+            )
+        if dropped or deleted:
+            log.info("current_samples retention: dropped %s, deleted %d rows", dropped, deleted)
 
 
 class Periodic:
-    """The background tasks of one app."""
+    """The background tasks of one app.
 
-    def __init__(self, maker: sessionmaker[Session], settings: Settings, hub: AlertHub):
-        self.maker, self.settings, self.hub = maker, settings, hub
+    Outbox workers and the event listener run in every replica; the timers (refresh, tuning,
+    samples upkeep) only in the leader (``shimcast.leader``), so they run once per interval
+    however many replicas there are.
+    """
+
+    def __init__(
+        self,
+        maker: sessionmaker[Session],
+        settings: Settings,
+        hub: AlertHub,
+        listener: Listener | None = None,
+    ):
+        self.maker, self.settings, self.hub, self.listener = maker, settings, hub, listener
         self.tasks: list[asyncio.Task] = []
         self.stop_event = threading.Event()
+        sqlite = settings.database_url.startswith("sqlite")
+        self.leadership = Leadership(
+            None if sqlite else libpq_url(settings.database_url), settings.leader_poll_s
+        )
 
     def start(self) -> None:
-        settings = self.settings
+        settings, maker = self.settings, self.maker
+        spawn = self.tasks.append
+        if self.listener is not None:
+            spawn(asyncio.create_task(self.listener.run()))
         if settings.alerts_worker_enabled:
             # Outbox workers pick up deliveries left pending by an earlier run.
             sqlite = settings.database_url.startswith("sqlite")
             count = 1 if sqlite else settings.alerts_worker_count
             for _ in range(count):
-                self.tasks.append(asyncio.create_task(worker_loop(self.maker, settings, self.hub)))
+                spawn(asyncio.create_task(worker_loop(maker, settings, self.hub)))
+        spawn(asyncio.create_task(self.leadership.run()))
+        timers = []
         if settings.alerts_refresh_enabled:
-            self.tasks.append(
-                asyncio.create_task(
-                    _refresh_periodically(
-                        self.maker, settings.alerts_refresh_interval_s, self.stop_event
-                    )
-                )
-            )
+            refresh = partial(refresh_all, maker, self.stop_event)
+            timers.append(every("alerts_refresh", settings.alerts_refresh_interval_s, refresh))
         if settings.tune_interval_s > 0:
-            self.tasks.append(
-                asyncio.create_task(_tune_periodically(self.maker, settings.tune_interval_s))
+            timers.append(every("tuning", settings.tune_interval_s, partial(tune_once, maker)))
+        if settings.samples_upkeep_interval_s > 0:
+            upkeep = partial(maintain_samples, maker, settings)
+            timers.append(
+                every("samples_upkeep", settings.samples_upkeep_interval_s, upkeep, at_start=True)
             )
+        for timer in timers:
+            spawn(asyncio.create_task(timer(self.leadership)))
 
     async def stop(self) -> None:
         self.stop_event.set()
@@ -114,3 +138,4 @@ class Periodic:
             except Exception:
                 log.exception("background task failed")
         self.tasks.clear()
+        await self.leadership.release()

@@ -2,6 +2,11 @@
 
 Routes run in a threadpool, so ``publish`` may be called from any thread; every subscriber's
 queue belongs to an event loop and is only touched from that loop (``call_soon_threadsafe``).
+
+On SQLite (one process) a commit publishes its events here directly. On PostgreSQL a commit
+only NOTIFYs their ids (``alerts/fanout.py``) and every replica's listener publishes them to its
+own hub, the writer's included, so each subscriber gets every event once, whichever replica
+wrote it.
 """
 
 import asyncio
@@ -40,9 +45,9 @@ class Subscriber:
     queue: asyncio.Queue
     dropped: int = 0
 
-    def offer(self, message: dict) -> None:
+    def offer(self, item: tuple[int, dict]) -> None:
         try:
-            self.queue.put_nowait(message)
+            self.queue.put_nowait(item)
         except asyncio.QueueFull:  # a stalled client must not grow memory without bound
             self.dropped += 1
 
@@ -63,10 +68,15 @@ class AlertHub:
     def unsubscribe(self, subscriber: Subscriber) -> None:
         self.subscribers.discard(subscriber)
 
-    def publish(self, message: dict) -> None:
-        """Hand a committed event ``{"type", "alert"}`` to every live subscriber."""
+    @property
+    def local_fanout(self) -> bool:
+        """True on SQLite: commits publish here directly instead of through NOTIFY."""
+        return self.settings.database_url.startswith("sqlite")
+
+    def publish(self, event_id: int, message: dict) -> None:
+        """Hand a committed event (its id and ``{"type", "alert"}``) to every live subscriber."""
         for subscriber in list(self.subscribers):
-            _call_in_loop(subscriber.loop, subscriber.offer, message)
+            _call_in_loop(subscriber.loop, subscriber.offer, (event_id, message))
 
     def add_waker(self) -> asyncio.Event:
         event = asyncio.Event()

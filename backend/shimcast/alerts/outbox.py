@@ -1,8 +1,10 @@
 """Notify: write an alert event and its webhook outbox rows in the caller's transaction, and hand
 committed events to the app's ``AlertHub`` (SSE subscribers, outbox workers) after the commit.
 
-``install`` is called by ``create_app`` on the app's own sessionmaker, so only the app's sessions
-publish; a session without a hub (CLI, stand-alone workers) writes the rows and publishes nothing.
+``install`` is called by ``create_app`` on the app's own sessionmaker. On SQLite only the app's
+sessions publish, in-process; a session without a hub (CLI) writes the rows and publishes
+nothing. On PostgreSQL every session that wrote events, the CLI's included, NOTIFYs their ids in
+its transaction and every replica's listener publishes them (``alerts/fanout.py``).
 """
 
 import uuid
@@ -11,6 +13,7 @@ from datetime import datetime
 from sqlalchemy import event, select
 from sqlalchemy.orm import Session, sessionmaker
 
+from shimcast.alerts import fanout
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import (
     SEVERITY_RANK,
@@ -59,8 +62,22 @@ def emit(session: Session, axis: Axis, alert: Alert, event_type: str, now: datet
         if _subscribed(subscription, alert.severity, head.site)
     ]
     session.add_all(deliveries)
-    if hub_of(session) is not None:
-        session.info.setdefault(PENDING_KEY, []).append((message, bool(deliveries)))
+    session.info.setdefault(PENDING_KEY, []).append((row.id, message, bool(deliveries)))
+
+
+@event.listens_for(Session, "before_commit")
+def _notify_replicas(session: Session) -> None:
+    """PostgreSQL: NOTIFY the new events' ids inside the transaction; delivered on commit only."""
+    pending = session.info.get(PENDING_KEY)
+    if pending and session.get_bind().dialect.name == "postgresql":
+        fanout.notify(session, [event_id for event_id, _, _ in pending])
+
+
+@event.listens_for(Session, "after_commit")
+def _forget_committed(session: Session) -> None:
+    """Sessions without a hub: nothing to publish in-process (the NOTIFY went with the commit)."""
+    if hub_of(session) is None:
+        session.info.pop(PENDING_KEY, None)
 
 
 def _publish_committed(session: Session) -> None:
@@ -68,12 +85,14 @@ def _publish_committed(session: Session) -> None:
     hub = hub_of(session)
     if not pending or hub is None:
         return
-    for message, _ in pending:
-        hub.publish(message)
-    if any(has_deliveries for _, has_deliveries in pending):
+    if hub.local_fanout:  # SQLite; on PostgreSQL the listener publishes what NOTIFY announced
+        for event_id, message, _ in pending:
+            hub.publish(event_id, message)
+    if any(has_deliveries for _, _, has_deliveries in pending):
         hub.wake_workers()
 
 
+@event.listens_for(Session, "after_rollback")
 def _discard_rolled_back(session: Session) -> None:
     session.info.pop(PENDING_KEY, None)
 
@@ -82,4 +101,3 @@ def install(maker: sessionmaker[Session], hub: AlertHub) -> None:
     """Sessions of ``maker`` carry the hub and publish their committed events to it."""
     maker.configure(info={HUB_KEY: hub})
     event.listen(maker, "after_commit", _publish_committed)
-    event.listen(maker, "after_rollback", _discard_rolled_back)

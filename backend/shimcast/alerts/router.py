@@ -1,5 +1,7 @@
 """/api/v1/alerts, /api/v1/webhooks and the live stream /api/v1/events."""
 
+import asyncio
+import contextlib
 import json
 from typing import Annotated
 
@@ -8,7 +10,7 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.security import HTTPAuthorizationCredentials
 from sse_starlette import EventSourceResponse, ServerSentEvent
 
-from shimcast.alerts import service
+from shimcast.alerts import fanout, service
 from shimcast.alerts.schemas import (
     AckIn,
     AlertOut,
@@ -117,6 +119,14 @@ def _authorise_read(request: Request, credentials: HTTPAuthorizationCredentials 
         authorise(request, raw_key, "read", session)
 
 
+REPLAY_LIMIT = 1000
+
+
+def _last_event_id(request: Request) -> int | None:
+    raw = request.headers.get("last-event-id", "").strip()
+    return int(raw) if raw.isdigit() and len(raw) < 19 else None
+
+
 @router.get(
     "/events",
     response_class=EventSourceResponse,
@@ -125,18 +135,37 @@ def _authorise_read(request: Request, credentials: HTTPAuthorizationCredentials 
 async def events(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
 ):
-    """Server-Sent Events: ``event: alert``, data ``{"type", "alert"}``; a ping every 15 s."""
+    """Server-Sent Events: ``event: alert``, ``id`` the event id, data ``{"type", "alert"}``; a
+    ping every 15 s. With ``Last-Event-ID`` the events after that id come first (up to 1000)."""
     await run_in_threadpool(_authorise_read, request, credentials)
     hub = request.app.state.alerts_hub
+    listener = request.app.state.alerts_listener
+    last_id = _last_event_id(request)
     subscriber = hub.subscribe()
 
     async def stream():
         try:
+            if listener is not None:  # PostgreSQL: live only once this replica is LISTENing
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(listener.ready.wait(), 10.0)
+            replayed: set[int] = set()
+            if last_id is not None:
+                missed = await run_in_threadpool(
+                    fanout.load_events,
+                    request.app.state.sessionmaker,
+                    after_id=last_id,
+                    limit=REPLAY_LIMIT,
+                )
+                for event_id, message in missed:
+                    replayed.add(event_id)
+                    yield ServerSentEvent(data=json.dumps(message), event="alert", id=str(event_id))
             # Tells the client it is subscribed: any event committed from now on reaches it.
             yield ServerSentEvent(comment="connected")
             while True:
-                message = await subscriber.queue.get()
-                yield ServerSentEvent(data=json.dumps(message), event="alert")
+                event_id, message = await subscriber.queue.get()
+                if event_id in replayed:
+                    continue
+                yield ServerSentEvent(data=json.dumps(message), event="alert", id=str(event_id))
         finally:
             hub.unsubscribe(subscriber)
 

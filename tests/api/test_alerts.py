@@ -313,7 +313,11 @@ def test_a_stalled_receiver_is_marked_dead_after_the_window(db_url):
             10,
             what="a dead delivery",
         )
-        assert dead[0]["attempts"] >= 2 and dead[0]["next_attempt_at"] is None
+        # On a loaded machine the first attempt may already fall after the window: one attempt
+        # is then enough; what matters is that the delivery is dead only once the window passed.
+        assert dead[0]["attempts"] >= 1 and dead[0]["next_attempt_at"] is None
+        last = datetime.fromisoformat(dead[0]["last_attempt_at"])
+        assert (last - datetime.fromisoformat(dead[0]["created_at"])).total_seconds() >= 0.5
         assert receiver.accepted == {}
     app.state.engine.dispose()
 

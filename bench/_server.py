@@ -85,14 +85,19 @@ def create_key(database_url: str, scope: str) -> str:
 
 
 @contextlib.contextmanager
-def running_server(database_url: str, timeout_s: float = 60.0) -> Iterator[str]:
-    """The real app (``create_app(Settings(database_url, public_read=True))``) under uvicorn."""
+def running_server(
+    database_url: str, timeout_s: float = 60.0, info: dict | None = None
+) -> Iterator[str]:
+    """The real app (``create_app(Settings(database_url, public_read=True))``) under uvicorn.
+    ``info``, if given, receives the server's ``pid``."""
     port = free_port()
     process = subprocess.Popen(
         [sys.executable, str(Path(__file__).resolve()), database_url, str(port)],
         stdout=subprocess.DEVNULL,
     )
     base_url = f"http://127.0.0.1:{port}"
+    if info is not None:
+        info["pid"] = process.pid
     try:
         deadline = time.monotonic() + timeout_s
         while True:

@@ -106,10 +106,13 @@ class Listener:
 
     async def run(self) -> None:
         """Listen until cancelled, reconnecting after any connection failure."""
-        self.highest_id = await anyio.to_thread.run_sync(newest_event_id, self.maker)
         failures = 0
+        started = False
         while True:
             try:
+                if not started:
+                    self.highest_id = await anyio.to_thread.run_sync(newest_event_id, self.maker)
+                    started = True
                 async with await psycopg.AsyncConnection.connect(
                     self.conninfo, autocommit=True
                 ) as connection:

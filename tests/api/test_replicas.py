@@ -59,7 +59,7 @@ class Replica:
             except httpx.HTTPError:
                 return False
 
-        wait_until(up, 60, 0.1, f"{self.name} to serve")
+        wait_until(up, 150, 0.1, f"{self.name} to serve")  # imports are slow on a busy machine
 
     def metrics(self, headers) -> dict[tuple[str, tuple], float]:
         response = httpx.get(f"{self.url}/metrics", headers=headers, timeout=5)

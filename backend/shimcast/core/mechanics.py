@@ -12,16 +12,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
+
+from shimcast.core.drive import DRIVE, DRIVE_BY_NAME, SHIM_MODELS
 
 
 class ShimModel(StrEnum):
     """How backlash at the wheel maps to an axial shim change of one worm half."""
 
-    AXIAL_PITCH = "axial_pitch"
-    LEAD_ANGLE = "lead_angle"
+    AXIAL_PITCH = SHIM_MODELS[0]
+    LEAD_ANGLE = SHIM_MODELS[1]
 
 
 def lead_angle_deg(lead_mm: float, pitch_diameter_mm: float) -> float:
@@ -195,25 +196,8 @@ def round_to_step_mm(value_mm: float, step_mm: float) -> float:
     return math.copysign(round(rounded, decimals), value_mm) if rounded else 0.0
 
 
-@dataclass(frozen=True)
-class WormDrive:
-    """One axis's worm drive; defaults are the article's typical values (spec "Drive")."""
-
-    lead_mm: float = 10.0
-    pitch_diameter_mm: float = 50.0
-    wheel_pitch_radius_mm: float | None = None
-    pressure_angle_deg: float = 20.0
-    worm_starts: int = 1
-    wheel_teeth: int = 60
-    friction_coefficient: float = 0.1
-    backlash_limit_deg: float = 0.005
-    shim_thickness_mm: float = 2.0
-    shim_step_mm: float = 0.001
-    clamping_force_capacity_n: float = 150000.0
-    rated_torque_nm: float = 7000.0
-    worm_length_mm: float = 100.0
-    thermal_expansion_per_k: float = 11e-6
-    shim_model: str = ShimModel.AXIAL_PITCH.value
+class _WormDriveFormulas:
+    """The quantities a drive's fields determine."""
 
     @property
     def effective_wheel_pitch_radius_mm(self) -> float:
@@ -236,66 +220,37 @@ class WormDrive:
         return dataclasses.asdict(self)
 
 
-_FIELD_RULES: tuple[tuple[str, Callable[[float], bool], str], ...] = (
-    ("lead_mm", lambda v: v > 0, "must be > 0"),
-    ("pitch_diameter_mm", lambda v: v > 0, "must be > 0"),
-    ("wheel_pitch_radius_mm", lambda v: v > 0, "must be > 0"),
-    ("pressure_angle_deg", lambda v: 0 < v < 45, "must be between 0 and 45 degrees (exclusive)"),
-    ("friction_coefficient", lambda v: v > 0, "must be > 0"),
-    ("backlash_limit_deg", lambda v: 0 < v < 1, "must be > 0 and < 1"),
-    ("shim_thickness_mm", lambda v: v >= 0, "must be >= 0"),
-    ("shim_step_mm", lambda v: v > 0, "must be > 0"),
-    ("clamping_force_capacity_n", lambda v: v >= 0, "must be >= 0"),
-    ("rated_torque_nm", lambda v: v >= 0, "must be >= 0"),
-    ("worm_length_mm", lambda v: v > 0, "must be > 0"),
-    ("thermal_expansion_per_k", lambda v: v >= 0, "must be >= 0"),
+WormDrive = dataclasses.make_dataclass(
+    "WormDrive",
+    [(f.name, f.kind | None if f.optional else f.kind, f.default) for f in DRIVE],
+    bases=(_WormDriveFormulas,),
+    frozen=True,
+    namespace={"__module__": __name__},
 )
-
-
-def _is_real(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+WormDrive.__doc__ = """One axis's worm drive: the fields of ``core.drive.DRIVE`` with their
+defaults (the article's typical values), and the formulas they determine."""
 
 
 def geometry_errors(drive: WormDrive) -> list[tuple[str, str]]:
-    """Impossible drive parameters as (field, message) pairs; an empty list means usable.
+    """Parameters that are not a drive, as (field, message) pairs; an empty list means usable.
 
-    Checks lead, d, r_p > 0 (r_p given or by default formula), tan λ > 0, whole numbers of starts
-    and teeth >= 1, μ > 0, 0° < α < 45°, shim step > 0, 0 < limit < 1, the other magnitudes
-    non-negative, every number finite, and a known shim model.
+    Every field within its physical bounds (``core.drive.DRIVE``: finite, whole numbers of starts
+    and teeth, a known shim model), and the derived r_p = N_g·L/(2π·N_w), when r_p is not given,
+    within r_p's bounds.
     """
-    errors: list[tuple[str, str]] = []
-    for name, rule, message in _FIELD_RULES:
-        value = getattr(drive, name)
-        if value is None and name == "wheel_pitch_radius_mm":
-            continue
-        if not _is_real(value):
-            errors.append((name, "must be a number"))
-        elif not math.isfinite(value):
-            errors.append((name, "must be finite"))
-        elif not rule(value):
-            errors.append((name, message))
-
-    for name in ("worm_starts", "wheel_teeth"):
-        value = getattr(drive, name)
-        if not _is_real(value) or not math.isfinite(value) or value != int(value):
-            errors.append((name, "must be a whole number"))
-        elif value < 1:
-            errors.append((name, "must be >= 1"))
-
-    try:
-        ShimModel(drive.shim_model)
-    except ValueError:
-        errors.append(("shim_model", "must be 'axial_pitch' or 'lead_angle'"))
-
-    bad_fields = {name for name, _ in errors}
-    geometry_fields = {"lead_mm", "pitch_diameter_mm", "wheel_pitch_radius_mm"}
-    if not bad_fields & (geometry_fields | {"worm_starts", "wheel_teeth"}):
+    errors = [(f.name, problem) for f in DRIVE if (problem := f.problem(getattr(drive, f.name)))]
+    derived_from = {"lead_mm", "worm_starts", "wheel_teeth", "wheel_pitch_radius_mm"}
+    if drive.wheel_pitch_radius_mm is None and not derived_from & {name for name, _ in errors}:
         r_p = drive.effective_wheel_pitch_radius_mm
-        if drive.wheel_pitch_radius_mm is None and not (r_p > 0 and math.isfinite(r_p)):
-            errors.append(("wheel_pitch_radius_mm", "default N_g·L/(2π·N_w) is not finite > 0"))
-        tan_lambda = drive.lead_mm / (math.pi * drive.pitch_diameter_mm)
-        if not (tan_lambda > 0 and math.isfinite(tan_lambda)):
-            errors.append(("lead_mm", "lead angle must have 0 < tan λ < inf"))
+        bounds = DRIVE_BY_NAME["wheel_pitch_radius_mm"]
+        if not bounds.minimum <= r_p <= bounds.maximum:
+            errors.append(
+                (
+                    "wheel_pitch_radius_mm",
+                    f"the default N_g·L/(2π·N_w) = {r_p:.4g} mm lies outside "
+                    f"[{bounds.minimum:g}, {bounds.maximum:g}] mm: give wheel_pitch_radius_mm",
+                )
+            )
     return errors
 
 

@@ -3,60 +3,51 @@
 from datetime import datetime
 from typing import Annotated, Literal
 
-from pydantic import Field, StringConstraints, field_validator
+from pydantic import Field, StringConstraints, create_model, field_validator
 
+from shimcast.core.drive import DRIVE, DriveField
 from shimcast.schemas import FiniteFloat, OutModel, StrictModel
 
 AxisName = Literal["A", "C"]
-ShimModelName = Literal["axial_pitch", "lead_angle"]
 Serial = Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9._-]{1,64}$")]
-LengthMm = Annotated[FiniteFloat, Field(gt=0, le=10_000)]
-"""Worm and wheel dimensions: a drive larger than 10 m is a unit error."""
 
 
-class DriveIn(StrictModel):
-    """Worm-drive parameters; every field optional, defaults are the seed article's values."""
-
-    lead_mm: LengthMm | None = None
-    pitch_diameter_mm: LengthMm | None = None
-    wheel_pitch_radius_mm: LengthMm | None = None
-    pressure_angle_deg: Annotated[FiniteFloat, Field(gt=0, lt=45)] | None = None
-    worm_starts: Annotated[int, Field(ge=1, le=12)] | None = None
-    wheel_teeth: Annotated[int, Field(ge=1, le=1000)] | None = None
-    friction_coefficient: Annotated[FiniteFloat, Field(gt=0, le=1)] | None = None
-    backlash_limit_deg: Annotated[FiniteFloat, Field(gt=0, lt=1)] | None = None
-    shim_thickness_mm: Annotated[FiniteFloat, Field(ge=0, le=100)] | None = None
-    shim_step_mm: Annotated[FiniteFloat, Field(gt=0, le=1)] | None = None
-    clamping_force_capacity_n: Annotated[FiniteFloat, Field(gt=0, le=1e9)] | None = None
-    rated_torque_nm: Annotated[FiniteFloat, Field(gt=0, le=1e7)] | None = None
-    worm_length_mm: LengthMm | None = None
-    thermal_expansion_per_k: Annotated[FiniteFloat, Field(gt=0, lt=1e-3)] | None = None
-    shim_model: ShimModelName | None = None
+def _value_type(field: DriveField):
+    """The pydantic type of a drive field: its choices, or a finite number in its bounds."""
+    if field.choices:
+        return Literal[field.choices]
+    number = FiniteFloat if field.kind is float else int
+    return Annotated[number, Field(ge=field.minimum, le=field.maximum)]
 
 
-class DriveOut(OutModel):
-    lead_mm: float
-    pitch_diameter_mm: float
-    wheel_pitch_radius_mm: float
-    wheel_pitch_radius_is_default: bool
-    pressure_angle_deg: float
-    worm_starts: int
-    wheel_teeth: int
-    friction_coefficient: float
-    backlash_limit_deg: float
-    shim_thickness_mm: float
-    shim_step_mm: float
-    clamping_force_capacity_n: float
-    rated_torque_nm: float
-    worm_length_mm: float
-    thermal_expansion_per_k: float
-    shim_model: ShimModelName
-    lead_angle_deg: float
-    reduction_ratio: float
-    default_fields: list[str] = Field(
-        default_factory=list,
-        description="Fields left at the server default (not given, or given as the default value).",
-    )
+DriveIn = create_model(
+    "DriveIn",
+    __base__=StrictModel,
+    __doc__="Worm-drive parameters; every field optional, defaults are the seed article's values.",
+    **{f.name: (_value_type(f) | None, Field(None, description=f.description)) for f in DRIVE},
+)
+
+_DRIVE_OUT_FIELDS = {}
+for _f in DRIVE:
+    _DRIVE_OUT_FIELDS[_f.name] = (Literal[_f.choices] if _f.choices else _f.kind, ...)
+    if _f.name == "wheel_pitch_radius_mm":  # the effective r_p, given or derived
+        _DRIVE_OUT_FIELDS["wheel_pitch_radius_is_default"] = (bool, ...)
+DriveOut = create_model(
+    "DriveOut",
+    __base__=OutModel,
+    **_DRIVE_OUT_FIELDS,
+    lead_angle_deg=(float, ...),
+    reduction_ratio=(float, ...),
+    default_fields=(
+        list[str],
+        Field(
+            default_factory=list,
+            description=(
+                "Fields left at the server default (not given, or given as the default value)."
+            ),
+        ),
+    ),
+)
 
 
 class HeadCreate(StrictModel):

@@ -201,8 +201,8 @@ def test_geometry_errors_name_the_field(overrides, field):
         m.evaluate_worm(drive, backlash_deg=0.004)
 
 
-def test_pressure_angle_just_inside_the_range_is_accepted():
-    for alpha_deg in (0.5, 44.9):
+def test_pressure_angle_at_the_physical_bounds_is_accepted():
+    for alpha_deg in (5.0, 40.0):
         assert (
             m.geometry_errors(dataclasses.replace(m.WormDrive(), pressure_angle_deg=alpha_deg))
             == []

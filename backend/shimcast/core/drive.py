@@ -1,0 +1,110 @@
+"""The worm drive's parameters, said once: name, unit, default, physical bounds and meaning.
+
+Everything else is derived from ``DRIVE``: the calculation input ``mechanics.WormDrive`` and its
+defaults, ``mechanics.geometry_errors``, the axis columns, and the API's ``DriveIn``/``DriveOut``.
+Defaults are the seed article's typical values. The bounds are physical, not numeric: a worm
+wheel of 1 µm pitch radius or a 1e-300 mm shim step is not a drive, and such values would make
+the mechanics divide by almost nothing (δ = β·r_p, Δx/step) — so they are refused on input.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+SHIM_MODELS = ("axial_pitch", "lead_angle")
+"""``axial_pitch``: Δx = β·r_p (physical, default); ``lead_angle``: the article's
+Δx = β·r_p/tan λ."""
+
+
+@dataclass(frozen=True)
+class DriveField:
+    """One drive parameter. ``minimum``/``maximum`` are inclusive physical bounds."""
+
+    name: str
+    unit: str
+    default: float | int | str | None
+    doc: str
+    minimum: float | None = None
+    maximum: float | None = None
+    kind: type = float
+    choices: tuple[str, ...] = ()
+    optional: bool = False  # None is a value: derived from the other fields when absent
+
+    @property
+    def description(self) -> str:
+        """The doc with unit and bounds, as the API documents the field."""
+        if self.choices:
+            return f"{self.doc} One of {', '.join(self.choices)}; default {self.default}."
+        unit = f" {self.unit}" if self.unit else ""
+        default = "derived" if self.default is None else f"{self.default:g}{unit}"
+        return f"{self.doc} [{self.minimum:g}, {self.maximum:g}]{unit}; default {default}."
+
+    def problem(self, value: object) -> str | None:
+        """Why ``value`` is not a value of this field, or None when it is."""
+        if value is None:
+            return None if self.optional else "is required"
+        if self.choices:
+            return None if value in self.choices else f"must be one of {', '.join(self.choices)}"
+        if not isinstance(value, int | float) or isinstance(value, bool):
+            return "must be a number"
+        if not math.isfinite(value):
+            return "must be finite"
+        if self.kind is int and value != int(value):
+            return "must be a whole number"
+        if not self.minimum <= value <= self.maximum:
+            unit = f" {self.unit}" if self.unit else ""
+            return f"must be between {self.minimum:g} and {self.maximum:g}{unit}"
+        return None
+
+
+DRIVE: tuple[DriveField, ...] = (
+    DriveField("lead_mm", "mm", 10.0, "Worm lead L (axial advance per worm turn).", 0.5, 500.0),
+    DriveField("pitch_diameter_mm", "mm", 50.0, "Worm pitch diameter d.", 5.0, 1000.0),
+    DriveField(
+        "wheel_pitch_radius_mm",
+        "mm",
+        None,
+        "Wheel pitch radius r_p; without it r_p = N_g·L/(2π·N_w), within the same bounds.",
+        5.0,
+        5000.0,
+        optional=True,
+    ),
+    DriveField("pressure_angle_deg", "deg", 20.0, "Normal pressure angle α.", 5.0, 40.0),
+    DriveField("worm_starts", "", 1, "Worm starts N_w.", 1, 12, kind=int),
+    DriveField("wheel_teeth", "", 60, "Wheel teeth N_g.", 10, 1000, kind=int),
+    DriveField("friction_coefficient", "", 0.1, "Friction coefficient μ.", 0.005, 0.5),
+    DriveField(
+        "backlash_limit_deg", "deg", 0.005, "Allowed backlash β_limit at the wheel.", 1e-4, 0.5
+    ),
+    DriveField("shim_thickness_mm", "mm", 2.0, "Shim now between the worm halves.", 0.0, 100.0),
+    DriveField("shim_step_mm", "mm", 0.001, "Smallest shim increment available.", 1e-4, 1.0),
+    DriveField(
+        "clamping_force_capacity_n",
+        "N",
+        150_000.0,
+        "Axial force the expansion sleeve holds.",
+        100.0,
+        1e8,
+    ),
+    DriveField("rated_torque_nm", "N·m", 7_000.0, "Rated output torque T.", 0.1, 1e6),
+    DriveField("worm_length_mm", "mm", 100.0, "Worm length L0 (thermal growth).", 5.0, 5000.0),
+    DriveField(
+        "thermal_expansion_per_k",
+        "1/K",
+        11e-6,
+        "Thermal expansion coefficient α_t of the worm.",
+        1e-7,
+        1e-4,
+    ),
+    DriveField(
+        "shim_model",
+        "",
+        SHIM_MODELS[0],
+        "Shim model (see docs/mechanics.md).",
+        kind=str,
+        choices=SHIM_MODELS,
+    ),
+)
+DRIVE_FIELDS: tuple[str, ...] = tuple(f.name for f in DRIVE)
+DRIVE_BY_NAME: dict[str, DriveField] = {f.name: f for f in DRIVE}

@@ -1,0 +1,54 @@
+"""The drive spec is the one definition: defaults, bounds and the mechanics' checks follow it."""
+
+import dataclasses
+
+import pytest
+
+from shimcast.core import drive as spec
+from shimcast.core import mechanics as m
+
+
+def test_defaults_are_the_specs_and_a_usable_drive():
+    drive = m.WormDrive()
+    assert {f.name: getattr(drive, f.name) for f in spec.DRIVE} == {
+        f.name: f.default for f in spec.DRIVE
+    }
+    assert [f.name for f in dataclasses.fields(drive)] == list(spec.DRIVE_FIELDS)
+    assert m.geometry_errors(drive) == []
+    for field in spec.DRIVE:
+        assert field.problem(field.default) is None, field.name
+
+
+@pytest.mark.parametrize("field", [f for f in spec.DRIVE if not f.choices], ids=lambda f: f.name)
+def test_every_number_is_checked_against_its_physical_bounds(field):
+    for inside in (field.minimum, field.maximum):
+        drive = dataclasses.replace(m.WormDrive(), **{field.name: field.kind(inside)})
+        assert field.name not in {name for name, _ in m.geometry_errors(drive)}, inside
+    below = field.minimum - max(abs(field.minimum) * 0.5, 1)
+    above = field.maximum * 2 + 1
+    for outside in (below, above, float("nan"), float("inf")):
+        drive = dataclasses.replace(m.WormDrive(), **{field.name: outside})
+        assert field.name in {name for name, _ in m.geometry_errors(drive)}, outside
+
+
+def test_tiny_radius_and_step_are_not_a_drive():
+    # 5e-324 mm once passed and made every shim read divide by (almost) zero.
+    for name in ("wheel_pitch_radius_mm", "shim_step_mm"):
+        drive = dataclasses.replace(m.WormDrive(), **{name: 5e-324})
+        assert [n for n, _ in m.geometry_errors(drive)] == [name]
+
+
+def test_a_derived_pitch_radius_outside_the_bounds_is_refused():
+    # r_p = N_g·L/(2π·N_w) = 10 · 0.5 / (2π · 12) ≈ 0.066 mm
+    drive = dataclasses.replace(m.WormDrive(), lead_mm=0.5, worm_starts=12, wheel_teeth=10)
+    errors = dict(m.geometry_errors(drive))
+    assert list(errors) == ["wheel_pitch_radius_mm"]
+    assert "0.06631" in errors["wheel_pitch_radius_mm"]
+    given = dataclasses.replace(drive, wheel_pitch_radius_mm=50.0)
+    assert m.geometry_errors(given) == []
+
+
+def test_whole_numbers_and_shim_models():
+    assert spec.DRIVE_BY_NAME["worm_starts"].problem(1.5) == "must be a whole number"
+    assert spec.DRIVE_BY_NAME["shim_model"].problem("wedge").startswith("must be one of")
+    assert set(spec.SHIM_MODELS) == {model.value for model in m.ShimModel}

@@ -1,13 +1,13 @@
 """/api/v1/heads/{serial}/axes/{axis}/forecast | history | shim."""
 
-from typing import Annotated, Any
+from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query
 
 from shimcast.auth.dependencies import require_scope
 from shimcast.database import SessionDep
 from shimcast.estimates import views
-from shimcast.estimates.schemas import ForecastOut, ShimOut
+from shimcast.estimates.schemas import ForecastOut, HistoryOut, ShimOut
 from shimcast.fleet.dependencies import AxisDep
 
 router = APIRouter(
@@ -27,10 +27,10 @@ def get_history(
     axis: AxisDep,
     session: SessionDep,
     max_points: Annotated[int, Query(ge=100, le=50_000)] = 5000,
-) -> dict[str, Any]:
+) -> HistoryOut:
     """Readings (with outlier flags), filtered and RTS-smoothed estimates with sigma, steps,
     adjustments, the forecast and its fan, and the friction track; columnar, ≤ max_points each."""
-    return views.history_view(session, axis, max_points)
+    return HistoryOut(**views.history_view(session, axis, max_points))
 
 
 @router.get("/shim")

@@ -58,3 +58,69 @@ class ShimOut(BaseModel):
     model_mm_per_deg: float
     operating_temperature_c: float | None = None
     notes: list[str]
+
+
+class HistoryReadings(BaseModel):
+    t: list[datetime]
+    backlash_deg: list[float]
+    method: list[str]
+    temperature_c: list[float | None]
+    outlier: list[bool] = Field(description="The filter's gate refused the reading as an outlier.")
+
+
+class HistoryFiltered(BaseModel):
+    """The Kalman filter's estimate after each reading (causal: what was known then)."""
+
+    t: list[datetime]
+    backlash_deg: list[float]
+    sigma_deg: list[float]
+
+
+class HistorySmoothed(HistoryFiltered):
+    """The RTS-smoothed estimate (using every reading), with its growth rate."""
+
+    growth_deg_per_day: list[float]
+
+
+class HistoryAdjustment(BaseModel):
+    performed_at: datetime
+    shim_change_mm: float
+    backlash_before_deg: float | None
+    backlash_after_deg: float | None
+    technician: str | None
+
+
+class HistoryFan(BaseModel):
+    """The forecast's P10/P50/P90 backlash paths from now on."""
+
+    t: list[datetime]
+    p10_deg: list[float]
+    p50_deg: list[float]
+    p90_deg: list[float]
+
+
+class HistoryFriction(BaseModel):
+    """Daily friction (motor current at constant velocity, or drive load in percent) and its
+    tracked level with sigma."""
+
+    t: list[datetime]
+    friction_current_a: list[float | None]
+    level_a: list[float | None]
+    sigma_a: list[float | None]
+
+
+class HistoryOut(BaseModel):
+    """Everything the axis trend draws, columnar; each trace thinned to ``max_points``."""
+
+    serial: str
+    axis: str
+    limit_deg: float
+    decimated: bool
+    readings: HistoryReadings
+    filtered: HistoryFiltered
+    smoothed: HistorySmoothed
+    steps: list[datetime] = Field(description="Times of confirmed level steps.")
+    adjustments: list[HistoryAdjustment]
+    forecast: ForecastOut
+    fan: HistoryFan | None
+    friction: HistoryFriction | None

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -166,7 +165,7 @@ def test_forecast_of_linear_trend_crosses_when_expected():
     assert again.due_p50_day == f.due_p50_day  # seeded
 
 
-def test_forecast_uncertainty_widens_with_noise_and_is_fast():
+def test_forecast_uncertainty_widens_with_noise():
     p = DEFAULT_PARAMS
     readings = linear_readings(40, 10.0, 0.001, 8e-6, sigma=1e-4, seed=3)
     state = replay(readings, [], p)
@@ -174,11 +173,7 @@ def test_forecast_uncertainty_widens_with_noise_and_is_fast():
     assert f.due_reason is None
     assert f.due_p10_day < 500.0 < f.due_p90_day  # true crossing at 500
     assert f.due_p90_day - f.due_p10_day > 20.0
-    forecast(state, p, 0.005, 390.0)
-    t0 = time.perf_counter()
-    for _ in range(5):
-        forecast(state, p, 0.005, 390.0)
-    assert (time.perf_counter() - t0) / 5 < 0.05
+    # Its speed is measured in bench/core_speed.py, not asserted on a shared machine's clock.
 
 
 def test_status_rules():

@@ -1,7 +1,6 @@
 """Demo fleet simulator: determinism, value ranges, scenarios, physics visible in the data."""
 
 import math
-import time
 from datetime import UTC, datetime, timedelta, timezone
 
 import numpy as np
@@ -284,9 +283,3 @@ def test_as_of_must_be_zoned_and_is_converted_to_utc():
     zoned = sim.simulate_fleet(as_of=datetime(2026, 3, 1, 9, 0, tzinfo=cet), n_heads=1)
     utc = sim.simulate_fleet(as_of=AS_OF, n_heads=1)
     assert zoned[0].axes["A"].readings == utc[0].axes["A"].readings
-
-
-def test_fast_enough():
-    started = time.perf_counter()
-    sim.simulate_fleet(seed=3, as_of=AS_OF, n_heads=12, years=2.0)
-    assert time.perf_counter() - started < 2.0

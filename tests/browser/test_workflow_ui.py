@@ -290,6 +290,8 @@ def test_toolbar_clears_the_due_label_and_presets_keep_the_forecast(tab, server)
 def test_compare_overlays_the_other_axis_and_other_heads(tab, server):
     tab.open("/heads/DSH-0001/axes/A")
     page = tab.page
+    # The list is filled after the page is ready (it is not part of the first view).
+    page.wait_for_selector("#compare option[value='DSH-0001/C']", state="attached")
     options = page.eval_on_selector_all("#compare option", "os => os.map(o => o.value)")
     assert "DSH-0001/C" in options and "DSH-0002/A" in options
     page.select_option("#compare", "DSH-0001/C")

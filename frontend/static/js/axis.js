@@ -216,16 +216,18 @@ function bindRange() {
 async function loadCompareOptions() {
   const select = document.getElementById("compare");
   const options = [];
-  const other = (state.head?.axes || []).filter((a) => a.name !== axisName);
-  for (const a of other) options.push([`${serial}/${a.name}`, t("compare.same_head", { axis: a.name })]);
   try {
     const page = await api("/api/v1/heads?limit=200");
+    const own = page.items.find((h) => h.serial === serial) || await api(`/api/v1/heads/${enc(serial)}`);
+    for (const a of own.axes.filter((x) => x.name !== axisName)) {
+      options.push([`${serial}/${a.name}`, t("compare.same_head", { axis: a.name })]);
+    }
     for (const h of page.items) {
       if (h.serial === serial || !h.axes.some((a) => a.name === axisName)) continue;
       options.push([`${h.serial}/${axisName}`, t("compare.other_head", { serial: h.serial, axis: axisName })]);
     }
   } catch {
-    // The same head's other axis is still offered.
+    // No list to compare with; the trend itself is unaffected.
   }
   select.innerHTML = `<option value="">${esc(t("compare.none"))}</option>` +
     options.map(([v, label]) => `<option value="${esc(v)}">${esc(label)}</option>`).join("");
@@ -662,15 +664,14 @@ async function main() {
     Object.assign(state, { axis, history, shim, positioning });
     state.alertsAvailable = Boolean((await features()).alerts);
     state.jobsAvailable = await jobsAvailable();
-    state.head = await api(`/api/v1/heads/${enc(serial)}`);
     // A job is planned for the P50 by default (tomorrow if that has passed).
     const day = new Date(Math.max(axis.due_p50 ? Date.parse(axis.due_p50) : 0, Date.now() + DAY_MS));
     document.getElementById("plan-day").value =
       `${day.getFullYear()}-${String(day.getMonth() + 1).padStart(2, "0")}-${String(day.getDate()).padStart(2, "0")}`;
     renderHeader();
     renderShim();
-    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobs().then(refreshAlerts),
-      loadCompareOptions()]);
+    loadCompareOptions(); // not awaited: the comparison list is not part of the first view
+    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobs().then(refreshAlerts)]);
   } catch (error) {
     showNotFound(error.status === 404 ? t("axis.not_found", { serial, axis: axisName })
       : t("axis.load_failed", { error: describeError(error) }));

@@ -248,6 +248,7 @@ async function refreshAll() {
   document.getElementById("head-sub").textContent =
     [head.name, head.machine, head.site].filter(Boolean).join(" · ");
   renderAxes();
+  if (document.querySelector("#drive thead")) renderDrive(); // a completed job changes the shim
   // Jobs first: an alert already answered by a job says so instead of offering "make a job".
   await Promise.all([refreshJobs().then(refreshAlerts), ...Object.keys(state.histories).map(drawTrend)]);
   if (adjustments.length || Object.keys(state.histories).length) await loadAdjustments();

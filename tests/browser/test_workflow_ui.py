@@ -363,3 +363,40 @@ def test_job_loop_alert_to_job_to_adjustment(tab, server):
     assert server.get(f"/api/v1/alerts/{alert['id']}")["status"] == "resolved"
     page.wait_for_selector(f'#alerts li[data-alert-id="{alert["id"]}"][data-status="resolved"]')
     assert tab.errors == []
+
+
+def test_head_page_job_from_alert_reschedule_late_and_cancel(tab, server):
+    if not server.get("/dashboard/features.json").get("jobs"):
+        pytest.skip("this server has no jobs API")
+    serial = "JOB-2"
+    make_head(server, serial)
+    post_readings(server, serial, "C", [120, 90, 60, 30, 5], value=0.001)
+    post_readings_above_limit(server, serial, "C", 0.012)
+    alert = server.get(f"/api/v1/alerts?serial={serial}&status=firing")["items"][0]
+    tab.open(f"/heads/{serial}")
+    page = tab.page
+    tab.sign_in(server.keys["maintain"])
+    page.click(f'#alerts li[data-alert-id="{alert["id"]}"] button[data-make-job]')
+    page.wait_for_selector(f'#alerts [data-job-for="{alert["id"]}"]')  # said once, no 2nd button
+    assert page.locator(f'#alerts li[data-alert-id="{alert["id"]}"] [data-make-job]').count() == 0
+    job = server.get(f"/api/v1/jobs?serial={serial}&status=open")["items"][0]
+    assert job["alert_id"] == alert["id"]
+    # Reschedule past the axis's P90 (or far out): the server flags it late, the page shows it.
+    p90 = job["due_p90"]
+    late_day = (datetime.fromisoformat(p90) + timedelta(days=30)) if p90 else None
+    if late_day is None or late_day > datetime.now(UTC) + timedelta(days=3000):
+        late_day = datetime.now(UTC) + timedelta(days=400)
+    page.fill(f'#jobs input[data-move="{job["id"]}"]', late_day.date().isoformat())
+    page.click(f'#jobs button[data-reschedule="{job["id"]}"]')
+    page.wait_for_function(
+        f"document.querySelector('#jobs li[data-job-id=\"{job['id']}\"] [data-move]').value"
+        f" === '{late_day.date().isoformat()}'"
+    )
+    moved = server.get(f"/api/v1/jobs/{job['id']}")
+    assert moved["planned_for"].startswith(late_day.date().isoformat())
+    late = page.locator(f'#jobs li[data-job-id="{job["id"]}"]').get_attribute("data-late")
+    assert late == ("1" if moved["late"] else "0")
+    page.click(f'#jobs button[data-cancel="{job["id"]}"]')
+    page.wait_for_function("document.querySelectorAll('#jobs li[data-job-id]').length === 0")
+    assert server.get(f"/api/v1/jobs/{job['id']}")["status"] == "cancelled"
+    assert tab.errors == []

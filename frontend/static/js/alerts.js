@@ -19,6 +19,8 @@ export async function refreshAlertList(list, available, query, renderOptions) {
   }
   try {
     const page = await loadAlerts({ ...query, limit: 20 });
+    // Drawn after ``after`` (the jobs list): an alert answered by a job then says so.
+    if (renderOptions?.after) await renderOptions.after.catch(() => {});
     renderOptions?.onItems?.(page.items);
     renderAlerts(list, page.items, renderOptions);
   } catch (error) {

@@ -375,10 +375,16 @@ function renderHeader() {
 
 // ---------- alerts and jobs ----------
 
-async function refreshAlerts() {
+async function refreshAlerts(after) {
   await refreshAlertList(document.getElementById("alerts"), state.alertsAvailable,
-    { serial, axis: axisName }, { onChange: refreshAfterWrite, unitFor: U, actions: jobActions,
+    { serial, axis: axisName }, { after, onChange: refreshAfterWrite, unitFor: U, actions: jobActions,
       onItems: (items) => { state.alerts = items; } });
+}
+
+/** Jobs and alerts fetched in parallel; the alerts are drawn once the jobs are known. */
+function refreshJobsThenAlerts() {
+  const jobs = refreshJobs();
+  return Promise.all([jobs, refreshAlerts(jobs)]);
 }
 
 async function refreshJobs() {
@@ -395,7 +401,7 @@ async function refreshJobs() {
 
 async function refreshAfterWrite() {
   // Jobs first: an alert already answered by a job says so instead of offering "make a job".
-  await Promise.all([refreshJobs().then(refreshAlerts), reloadEstimates()]);
+  await Promise.all([refreshJobsThenAlerts(), reloadEstimates()]);
 }
 
 // ---------- positioning ----------
@@ -671,7 +677,7 @@ async function main() {
     renderHeader();
     renderShim();
     loadCompareOptions(); // not awaited: the comparison list is not part of the first view
-    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobs().then(refreshAlerts)]);
+    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobsThenAlerts()]);
   } catch (error) {
     showNotFound(error.status === 404 ? t("axis.not_found", { serial, axis: axisName })
       : t("axis.load_failed", { error: describeError(error) }));

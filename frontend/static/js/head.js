@@ -220,10 +220,16 @@ async function loadAdjustments() {
   renderAdjustments(adjustments);
 }
 
-async function refreshAlerts() {
+async function refreshAlerts(after) {
   await refreshAlertList(document.getElementById("alerts"), state.alertsAvailable,
-    { serial }, { withAxis: true, onChange: refreshAll, unitFor: (a) => unitOf(a.axis),
+    { serial }, { after, withAxis: true, onChange: refreshAll, unitFor: (a) => unitOf(a.axis),
       actions: jobActions, onItems: (items) => { state.alerts = items; } });
+}
+
+/** Jobs and alerts fetched in parallel; the alerts are drawn once the jobs are known. */
+function refreshJobsThenAlerts() {
+  const jobs = refreshJobs();
+  return Promise.all([jobs, refreshAlerts(jobs)]);
 }
 
 async function refreshJobs() {
@@ -250,7 +256,7 @@ async function refreshAll() {
   renderAxes();
   if (document.querySelector("#drive thead")) renderDrive(); // a completed job changes the shim
   // Jobs first: an alert already answered by a job says so instead of offering "make a job".
-  await Promise.all([refreshJobs().then(refreshAlerts), ...Object.keys(state.histories).map(drawTrend)]);
+  await Promise.all([refreshJobsThenAlerts(), ...Object.keys(state.histories).map(drawTrend)]);
   if (adjustments.length || Object.keys(state.histories).length) await loadAdjustments();
 }
 

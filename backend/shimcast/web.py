@@ -56,9 +56,12 @@ def dashboard_features(request: Request) -> dict[str, bool]:
     """Which optional API parts this server has, so the pages never call an absent endpoint."""
     # The OpenAPI document is built once and cached by FastAPI; it lists every public route.
     paths = request.app.openapi().get("paths", {})
+    list_params = paths.get("/api/v1/heads", {}).get("get", {}).get("parameters", [])
     return {
         "alerts": "/api/v1/alerts" in paths,
         "alert_ack": "/api/v1/alerts/{alert_id}/ack" in paths,
         "events": "/api/v1/events" in paths,
         "jobs": "/api/v1/jobs" in paths,
+        "csv": any(p.get("name") == "format" for p in list_params),
+        "reports": "/api/v1/heads/{serial}/report.pdf" in paths,
     }

@@ -7,6 +7,7 @@ import {
   DAY_MS, angleUnit, chipHtml, dueReasonKey, esc, fmtDate, fmtDateTime, fmtForce, fmtMm,
   fmtNumber, fmtRelative, num, staleChipHtml, timeZone,
 } from "./format.js";
+import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
 import { bindMakeJob, bindPlanForm, jobActions, jobsAvailable, loadJobs, renderJobs } from "./jobs.js";
 import { PLOT_CONFIG, afterPaint, bandXY, dateRange, layout, plotlyReady } from "./plot.js";
@@ -637,6 +638,20 @@ async function reloadEstimates() {
   await Promise.all([drawTrend(), drawFriction()]);
 }
 
+function renderDownloads(available) {
+  const links = [];
+  if (available.reports) {
+    links.push({ kind: "pdf", label: t("exports.report_axis"), href: `${base}/report.pdf` });
+    links.push({ kind: "pdf", label: t("exports.report_head"), href: `/api/v1/heads/${enc(serial)}/report.pdf` });
+  }
+  if (available.csv) {
+    links.push({ kind: "csv", label: t("exports.csv_readings"), href: csvHref(`${base}/backlash?limit=10000`) });
+    links.push({ kind: "csv", label: t("exports.csv_adjustments", { axis: axisName }), href: csvHref(`${base}/adjustments?limit=1000`) });
+    if (available.alerts) links.push({ kind: "csv", label: t("exports.csv_alerts"), href: csvHref(`/api/v1/alerts?serial=${enc(serial)}&axis=${enc(axisName)}&limit=1000`) });
+  }
+  document.getElementById("axis-downloads").innerHTML = links.length ? `${esc(t("exports.label"))} ${downloadsHtml(links)}` : "";
+}
+
 /** No such axis (or it failed to load): say so, and leave no panel on "Loading…". */
 function showNotFound(message) {
   showBanner(message);
@@ -658,6 +673,7 @@ async function main() {
   bindAdjustmentForm();
   bindCsvForm();
   bindRange();
+  bindDownloads(document.getElementById("axis-downloads"));
   bindPlanForm(document.getElementById("plan-form"), { base, onChange: refreshJobs });
   bindMakeJob(document.getElementById("alerts"), {
     serial,
@@ -676,6 +692,7 @@ async function main() {
       `${day.getFullYear()}-${String(day.getMonth() + 1).padStart(2, "0")}-${String(day.getDate()).padStart(2, "0")}`;
     renderHeader();
     renderShim();
+    renderDownloads(await features());
     loadCompareOptions(); // not awaited: the comparison list is not part of the first view
     await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobsThenAlerts()]);
   } catch (error) {

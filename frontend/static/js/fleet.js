@@ -4,6 +4,7 @@ import {
   DAY_MS, STATUS_COLOR, STATUS_RANK, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
   fmtDate, fmtRelative, fmtShort, growthHtml, num, staleChipHtml,
 } from "./format.js";
+import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
 import { PLOT_CONFIG, layout, plotlyReady } from "./plot.js";
 import { initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
@@ -38,6 +39,21 @@ function writeUrl() {
   if (state.stale) p.set("stale", "1");
   const query = p.toString();
   history.replaceState(null, "", query ? `?${query}` : location.pathname);
+  renderDownloads();
+}
+
+/** CSV of the heads the filters select (server-side filters: site, status, stale, q). */
+function renderDownloads() {
+  const el = document.getElementById("fleet-downloads");
+  if (!state.available?.csv) return;
+  const p = new URLSearchParams({ limit: "5000" });
+  if (state.site) p.set("site", state.site);
+  if (state.status) p.set("status", state.status);
+  if (state.stale) p.set("stale", "true");
+  if (state.q.trim()) p.set("q", state.q.trim());
+  const links = [{ kind: "csv", label: t("exports.csv_heads"), href: csvHref(`/api/v1/heads?${p}`) }];
+  if (state.available.jobs) links.push({ kind: "csv", label: t("exports.csv_jobs"), href: csvHref("/api/v1/jobs?status=open&limit=1000") });
+  el.innerHTML = `${esc(t("exports.label"))} ${downloadsHtml(links)}`;
 }
 
 async function loadHeads() {
@@ -307,14 +323,17 @@ function onAlert({ alert }) {
 async function main() {
   readUrl();
   const headsPromise = loadHeads();
-  const jobsPromise = features().then((f) => (f.jobs ? api("/api/v1/jobs?status=open&limit=1000") : null))
+  const available = features();
+  const jobsPromise = available.then((f) => (f.jobs ? api("/api/v1/jobs?status=open&limit=1000") : null))
     .catch(() => null);
+  bindDownloads(document.getElementById("fleet-downloads"));
   document.title = `${t("fleet.title")} · Shimcast`;
   initShell({ crumbs: [{ label: t("fleet.title") }] });
   bindFilters();
   try {
     state.heads = await headsPromise;
     state.jobs = (await jobsPromise)?.items || [];
+    state.available = await available;
   } catch (error) {
     showBanner(t("fleet.load_failed", { error: describeError(error) }));
     markReady();

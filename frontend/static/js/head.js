@@ -6,6 +6,7 @@ import {
   angleUnit, backlashHtml, chipHtml, dueHtml, esc, fmtDate, fmtDateTime, fmtMm, fmtRelative,
   growthHtml, num, staleChipHtml,
 } from "./format.js";
+import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
 import { bindMakeJob, jobActions, jobsAvailable, loadJobs, renderJobs } from "./jobs.js";
 import { PLOT_CONFIG, afterPaint, bandXY, layout, plotlyReady } from "./plot.js";
@@ -260,6 +261,21 @@ async function refreshAll() {
   if (adjustments.length || Object.keys(state.histories).length) await loadAdjustments();
 }
 
+function renderDownloads(available) {
+  const links = [];
+  const h = `/api/v1/heads/${enc(serial)}`;
+  if (available.reports) links.push({ kind: "pdf", label: t("exports.report_head"), href: `${h}/report.pdf` });
+  if (available.csv) {
+    if (available.alerts) links.push({ kind: "csv", label: t("exports.csv_alerts"), href: csvHref(`/api/v1/alerts?serial=${enc(serial)}&limit=1000`) });
+    if (available.jobs) links.push({ kind: "csv", label: t("exports.csv_jobs"), href: csvHref(`/api/v1/jobs?serial=${enc(serial)}&limit=1000`) });
+    for (const name of Object.keys(state.axes).sort()) {
+      links.push({ kind: "csv", label: t("exports.csv_adjustments", { axis: name }), href: csvHref(`${h}/axes/${enc(name)}/adjustments?limit=1000`) });
+    }
+  }
+  const el = document.getElementById("head-downloads");
+  el.innerHTML = links.length ? `${esc(t("exports.label"))} ${downloadsHtml(links)}` : "";
+}
+
 /** No such head (or it failed to load): say so, and leave no panel on "Loading…". */
 function showNotFound(message) {
   showBanner(message);
@@ -274,6 +290,7 @@ async function main() {
   headPromise.catch(() => {}); // awaited below; a 404 is handled there
   const shell = initShell({ crumbs: [{ label: t("fleet.title"), href: "/" }, { label: serial }] });
   document.getElementById("drive-form").addEventListener("submit", submitDrive);
+  bindDownloads(document.getElementById("head-downloads"));
   bindMakeJob(document.getElementById("alerts"), {
     serial,
     alertById: (id) => state.alerts.find((a) => a.id === id),
@@ -291,6 +308,7 @@ async function main() {
     );
     names.forEach((n, i) => { state.histories[n] = histories[i]; });
     renderDrive();
+    renderDownloads(await features());
     await Promise.all([...names.map(drawTrend), loadAdjustments()]);
   } catch (error) {
     showNotFound(error.status === 404 ? t("head.not_found", { serial })

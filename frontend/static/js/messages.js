@@ -304,6 +304,16 @@ const en = {
   "rule.over_preload": "over-preload",
   "rule.stale_data": "stale data",
 
+  "exports.label": "Download:",
+  "exports.failed": "Download failed: {error}",
+  "exports.report_head": "Head report (PDF)",
+  "exports.report_axis": "Axis report (PDF)",
+  "exports.csv_heads": "Heads (CSV)",
+  "exports.csv_jobs": "Jobs (CSV)",
+  "exports.csv_alerts": "Alerts (CSV)",
+  "exports.csv_adjustments": "Adjustments {axis} (CSV)",
+  "exports.csv_readings": "Readings (CSV)",
+
   "jobs.title": "Maintenance jobs",
   "jobs.open": "Open maintenance jobs",
   "jobs.none": "No open jobs.",
@@ -692,6 +702,16 @@ const de = {
   "rule.abnormal_jump": "ungewöhnlicher Sprung",
   "rule.over_preload": "Übervorspannung",
   "rule.stale_data": "veraltete Daten",
+
+  "exports.label": "Herunterladen:",
+  "exports.failed": "Herunterladen fehlgeschlagen: {error}",
+  "exports.report_head": "Kopfbericht (PDF)",
+  "exports.report_axis": "Achsbericht (PDF)",
+  "exports.csv_heads": "Köpfe (CSV)",
+  "exports.csv_jobs": "Aufträge (CSV)",
+  "exports.csv_alerts": "Alarme (CSV)",
+  "exports.csv_adjustments": "Justierungen {axis} (CSV)",
+  "exports.csv_readings": "Messungen (CSV)",
 
   "jobs.title": "Wartungsaufträge",
   "jobs.open": "Offene Wartungsaufträge",

@@ -1,0 +1,53 @@
+// Downloads: CSV of a list (?format=csv) and the PDF reports. A plain link works on a
+// public-read server; with a key in this tab the file is fetched with the Bearer header.
+import { apiKey, authHeaders, describeError, ApiError } from "./api.js";
+import { esc } from "./format.js";
+import { t } from "./i18n.js";
+
+/** ``[{href, label, kind}]`` as a row of download links (kind: "csv" or "pdf"). */
+export function downloadsHtml(links) {
+  return links.map((l) => `<a class="download ${l.kind}" href="${esc(l.href)}" data-download="${esc(l.kind)}"
+      download>${esc(l.label)}</a>`).join(" ");
+}
+
+/** The CSV form of a list path: the same query with ``format=csv``. */
+export function csvHref(path) {
+  const url = new URL(path, location.origin);
+  url.searchParams.set("format", "csv");
+  return `${url.pathname}${url.search}`;
+}
+
+async function download(link) {
+  const response = await fetch(link.getAttribute("href"), { headers: authHeaders() });
+  if (!response.ok) {
+    let detail = `HTTP ${response.status}`;
+    try {
+      detail = (await response.json()).detail ?? detail;
+    } catch {
+      // not JSON
+    }
+    throw new ApiError(response.status, detail);
+  }
+  const disposition = response.headers.get("content-disposition") || "";
+  const name = /filename="?([^";]+)"?/.exec(disposition)?.[1] || "download";
+  const url = URL.createObjectURL(await response.blob());
+  const a = Object.assign(document.createElement("a"), { href: url, download: name });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10_000);
+}
+
+/** With a key in this tab, download links fetch with it (a plain link cannot send the header). */
+export function bindDownloads(root) {
+  root.addEventListener("click", async (event) => {
+    const link = event.target.closest("a[data-download]");
+    if (!link || !apiKey()) return;
+    event.preventDefault();
+    try {
+      await download(link);
+    } catch (error) {
+      link.insertAdjacentHTML("afterend", ` <span class="form-msg error" role="alert">${esc(t("exports.failed", { error: describeError(error) }))}</span>`);
+    }
+  });
+}

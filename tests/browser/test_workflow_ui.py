@@ -2,6 +2,7 @@
 
 import re
 from datetime import UTC, datetime, timedelta
+from pathlib import Path
 
 import pytest
 from conftest import Tab
@@ -399,4 +400,45 @@ def test_head_page_job_from_alert_reschedule_late_and_cancel(tab, server):
     page.click(f'#jobs button[data-cancel="{job["id"]}"]')
     page.wait_for_function("document.querySelectorAll('#jobs li[data-job-id]').length === 0")
     assert server.get(f"/api/v1/jobs/{job['id']}")["status"] == "cancelled"
+    assert tab.errors == []
+
+
+def test_csv_and_pdf_downloads(tab, server):
+    available = server.get("/dashboard/features.json")
+    if not (available.get("csv") and available.get("reports")):
+        pytest.skip("this server has no CSV lists or PDF reports")
+    page = tab.page
+    tab.open("/")
+    site = server.get("/api/v1/heads?limit=1")["items"][0]["site"]
+    page.select_option("#f-site", site)
+    heads_link = page.locator("#fleet-downloads a[data-download=csv]").first
+    assert f"site={site}" in heads_link.get_attribute("href")
+    with page.expect_download() as info:
+        heads_link.click()
+    rows = Path(info.value.path()).read_text(encoding="utf-8-sig").splitlines()
+    assert rows[0].split(",")[0] == "serial"
+    assert len(rows) - 1 == server.get(f"/api/v1/heads?site={site}")["total"]
+
+    tab.open("/heads/DSH-0001")
+    adjustments = page.locator("#head-downloads a", has_text="Adjustments A")
+    total = server.get("/api/v1/heads/DSH-0001/axes/A/adjustments?limit=1000")["total"]
+    with page.expect_download() as info:
+        adjustments.click()  # a plain link: this server reads without a key
+    rows = Path(info.value.path()).read_text(encoding="utf-8-sig").splitlines()
+    assert "shim_change_mm" in rows[0].split(",") and len(rows) - 1 == total
+    tab.sign_in(server.keys["maintain"])
+    with page.expect_download() as info:
+        adjustments.click()  # fetched with the Bearer header, saved from a blob
+    assert info.value.suggested_filename.endswith(".csv")
+    assert len(Path(info.value.path()).read_text(encoding="utf-8-sig").splitlines()) - 1 == total
+    with page.expect_download() as info:
+        page.locator("#head-downloads a[data-download=pdf]").click()
+    assert Path(info.value.path()).read_bytes()[:5] == b"%PDF-"
+
+    tab.open("/heads/DSH-0001/axes/A")
+    hrefs = page.eval_on_selector_all(
+        "#axis-downloads a", "as => as.map(a => a.getAttribute('href'))"
+    )
+    assert "/api/v1/heads/DSH-0001/axes/A/report.pdf" in hrefs
+    assert any(h.startswith("/api/v1/heads/DSH-0001/axes/A/backlash?") for h in hrefs)
     assert tab.errors == []

@@ -437,7 +437,8 @@ async function drawPositioning() {
   ], layout({
     xaxis: { title: { text: t("pos.x") } },
     yaxis: { title: { text: t("pos.y", { unit: u.name }) }, zeroline: true, zerolinecolor: "#b8c1cc" },
-    legend: { orientation: "h", y: -0.3, x: 0 }, margin: { t: 30, b: 70 },
+    // Legend below the axis title, both inside the bottom margin.
+    legend: { orientation: "h", y: -0.32, yanchor: "top", x: 0 }, margin: { t: 30, b: 110 },
   }), PLOT_CONFIG);
   const fig = run.figures;
   const rows = [

@@ -119,6 +119,20 @@ class Settings(BaseSettings):
         default=86_400.0, description="A delivery still failing this long after its event is dead."
     )
     events_ping_s: float = Field(default=15.0, description="SSE keep-alive comment interval.")
+    # --- machine connectors (docs/connectors.md) ----------------------------------------------
+    sources_enabled: bool = Field(
+        default=True, description="Run the sources' connectors inside `shimcast serve`."
+    )
+    sources_refresh_s: float = Field(
+        default=5.0, gt=0, description="How often the runner looks for added or changed sources."
+    )
+    sources_backoff_max_s: float = Field(
+        default=60.0, gt=0, description="Longest wait between tries of an unreachable machine."
+    )
+    sources_reversal_window_s: float = Field(
+        default=3600.0, gt=0, description="Window a connector's reversal backlash reading spans."
+    )
+    sources_timeout_s: float = Field(default=10.0, gt=0, description="Per request to a machine.")
 
 
 @lru_cache

@@ -12,6 +12,7 @@ from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.router import router as alerts_router
 from shimcast.calc.router import router as calc_router
 from shimcast.config import Settings, get_settings
+from shimcast.connectors.runner import ConnectorRuntime
 from shimcast.database import make_engine, make_sessionmaker
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
@@ -37,9 +38,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI):
         periodic = Periodic(app.state.sessionmaker, settings, hub, listener)
         periodic.start()
+        connectors = ConnectorRuntime(app.state.sessionmaker, settings)
+        if settings.sources_enabled:
+            connectors.start()  # single process for now: every enabled source polled here
         try:
             yield
         finally:
+            await connectors.stop()
             await periodic.stop()
             engine.dispose()
             mark_process_dead()

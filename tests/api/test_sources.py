@@ -2,7 +2,16 @@
 
 import pytest
 
+from shimcast.config import Settings
+
 URL = "/api/v1/sources"
+
+
+@pytest.fixture
+def settings(db_url) -> Settings:
+    # No connector runtime: the sources here point at no machine, and their status must stay
+    # as created (tests/connectors drive connectors).
+    return Settings(database_url=db_url, public_read=False, sources_enabled=False)
 
 
 def body(**changes) -> dict:

@@ -29,7 +29,7 @@ class Source(Base):
     interval_s: Mapped[float] = mapped_column(Float, default=1.0)
     enabled: Mapped[bool] = mapped_column(Boolean, default=True)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
-    updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(default=utcnow, doc="last change by an admin")
 
     state: Mapped[str] = mapped_column(String(16), default="idle")
     last_sequence: Mapped[int | None] = mapped_column(BigInteger, nullable=True)

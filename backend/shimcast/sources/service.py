@@ -174,16 +174,17 @@ class Reading:
 class Poll:
     """Everything one poll of a source delivers, stored in one transaction."""
 
-    samples: dict[str, CurrentBatch] = field(default_factory=dict)  # axis name → samples
+    samples: dict[str, list[CurrentBatch]] = field(default_factory=dict)  # axis name → batches
     readings: dict[str, list[Reading]] = field(default_factory=dict)
     last_sequence: int | None = None
     instance_id: str | None = None
     watermarks: dict[str, float] = field(default_factory=dict)  # data item → newest t_s
     gaps: list[Gap] = field(default_factory=list)
     restarted: bool = False
+    more: bool = False  # the machine has more waiting: poll again at once
 
     def sample_count(self) -> int:
-        return sum(len(batch) for batch in self.samples.values())
+        return sum(len(batch) for batches in self.samples.values() for batch in batches)
 
 
 def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
@@ -194,10 +195,11 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
         for axis in session.scalars(select(Axis).where(Axis.head_id == source.head_id))
     }
     touched = []
-    for name, batch in poll.samples.items():
-        if len(batch):
-            measurements.add_current(session, axes[name], batch)
-            touched.append(name)
+    for name, batches in poll.samples.items():
+        for batch in batches:
+            if len(batch):
+                measurements.add_current(session, axes[name], batch)
+                touched.append(name)
     for name, readings in poll.readings.items():
         rows = [
             BacklashIn(
@@ -210,7 +212,7 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
         ]
         if rows:
             pipeline.ingest_backlash(session, axes[name], rows, [r.spread_deg for r in readings])
-    for name in touched:
+    for name in dict.fromkeys(touched):
         pipeline.judge_current(session, axes[name])
     for gap in poll.gaps:
         session.add(SourceGap(source_id=source.id, detected_at=utcnow(), **gap.__dict__))

@@ -94,5 +94,46 @@ def serve(
     uvicorn.run(create_app(), host=host, port=port, log_config=config)
 
 
+@app.command()
+def connect(
+    source: Annotated[
+        list[int] | None, typer.Option("--source", help="Only this source id (repeatable).")
+    ] = None,
+) -> None:
+    """Run the sources' connectors in this process (an edge process; no HTTP server).
+
+    Writes go to SHIMCAST_DATABASE_URL through the same ingest path as the REST API. A server
+    polling the same sources is harmless (a poll continuing from a moved position is refused),
+    but set SHIMCAST_SOURCES_ENABLED=false on it when this process is meant to do the polling.
+    """
+    import asyncio
+    import logging
+
+    from shimcast.connectors.runner import ConnectorRuntime
+    from shimcast.database import make_engine, make_sessionmaker
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    settings = get_settings()
+    migrate()
+    engine = make_engine(settings.database_url)
+
+    async def run() -> None:
+        runtime = ConnectorRuntime(
+            make_sessionmaker(engine), settings, set(source) if source else None
+        )
+        runtime.start()
+        try:
+            await asyncio.Event().wait()
+        finally:
+            await runtime.stop()
+
+    try:
+        asyncio.run(run())
+    except KeyboardInterrupt:
+        typer.echo("connectors stopped", err=True)
+    finally:
+        engine.dispose()
+
+
 if __name__ == "__main__":
     app()

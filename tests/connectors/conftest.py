@@ -57,10 +57,10 @@ def agent(devices_xml):
 class Driver:
     """Runs a source's worker one step at a time in a private event loop."""
 
-    def __init__(self, app, source_id: int):
+    def __init__(self, app, source_id: int, loop):
         self.app = app
         self.source_id = source_id
-        self.loop = asyncio.new_event_loop()
+        self.loop = loop
         self.http = httpx.AsyncClient(timeout=5.0, trust_env=False)
         self.worker = self.new_worker()
 
@@ -83,15 +83,22 @@ class Driver:
     def close(self) -> None:
         self.loop.run_until_complete(self.worker._drop())
         self.loop.run_until_complete(self.http.aclose())
-        self.loop.close()
+
+
+@pytest.fixture(scope="module")
+def drive_loop():
+    """The event loop workers (and an in-process OPC UA server) of a module's tests run in."""
+    loop = asyncio.new_event_loop()
+    yield loop
+    loop.close()
 
 
 @pytest.fixture
-def drive(app):
+def drive(app, drive_loop):
     drivers = []
 
     def make(source_id: int) -> Driver:
-        driver = Driver(app, source_id)
+        driver = Driver(app, source_id, drive_loop)
         drivers.append(driver)
         return driver
 

@@ -5,67 +5,18 @@ in PERCENT) stands for the head's A axis, its C axis (``LC3actw``, ``LC3load``) 
 """
 
 import math
-from collections import defaultdict
 
 import numpy as np
 import pytest
+from connector_helpers import (
+    create_source,
+    expected_rows,
+    status,
+    stored_rows,
+)
 from lxml import etree
-from sqlalchemy import select
 
-from shimcast.measurements.models import current_samples
 from shimcast.sim.encoders import drive_response
-
-MAPPING = {
-    "A": {"angle": "LB1actw", "load": "LB1load"},
-    "C": {"angle": "LC3actw", "load": "LC3load", "rated_current_a": 20.0},
-}
-ITEM_AXIS = {"LB1actw": "A", "LB1load": "A", "LC3actw": "C", "LC3load": "C"}
-
-
-def create_source(client, auth, url, axes=MAPPING, **extra) -> dict:
-    body = {"kind": "mtconnect", "url": url, "serial": "DSH-0001", "axes": axes, **extra}
-    response = client.post("/api/v1/sources", json=body, headers=auth["admin"])
-    assert response.status_code == 201, response.text
-    return response.json()
-
-
-def status(client, auth, source_id) -> dict:
-    return client.get(f"/api/v1/sources/{source_id}", headers=auth["read"]).json()["status"]
-
-
-def stored_rows(session, head_serial="DSH-0001") -> dict[str, list[tuple]]:
-    from shimcast.fleet.models import Axis, Head
-
-    query = select(Axis.id, Axis.name).join(Head).where(Head.serial == head_serial)
-    axes = {axis_id: name for axis_id, name in session.execute(query)}
-    columns = current_samples.c
-    rows = session.execute(
-        select(
-            columns.axis_id, columns.t_s, columns.current_a, columns.load_pct, columns.position_deg
-        )
-    ).all()
-    out = defaultdict(list)
-    for axis_id, *values in rows:
-        out[axes[axis_id]].append(tuple(values))
-    return out
-
-
-def expected_rows(capture_rows) -> dict[str, int]:
-    """Rows per axis: one per run of equal timestamps that brought a number of the axis."""
-    count = defaultdict(int)
-    last_time = {}
-    for timestamp, item_id, value in capture_rows:
-        axis = ITEM_AXIS.get(item_id)
-        if axis is None or value == "UNAVAILABLE":
-            continue
-        if last_time.get(axis) != timestamp:
-            count[axis] += 1
-            last_time[axis] = timestamp
-    return dict(count)
-
-
-def mapped(rows):
-    return [r for r in rows if r[1] in ITEM_AXIS]
 
 
 @pytest.mark.parametrize("wire", ["json", "xml"])
@@ -239,3 +190,19 @@ def test_sources_run_inside_the_server(db_url, agent, okuma_rows):
         assert state["state"] == "streaming", state
         assert state["samples"] == sum(expected_rows(okuma_rows[:2000]).values())
     app.state.engine.dispose()
+
+
+def test_two_pollers_of_one_source_store_nothing_twice(
+    client, auth, head, agent, drive, session, okuma_rows
+):
+    """`shimcast connect` beside a server that polls too: the stored position arbitrates."""
+    source = create_source(client, auth, agent.url)
+    one, two = drive(source["id"]), drive(source["id"])
+    one.steps_until_idle()
+    for start in range(0, 8000, 1000):
+        agent.push_many(okuma_rows[start : start + 1000])
+        one.step()
+        two.step()  # continues from a stale position, or is refused and reloads
+        two.step()
+        one.step()
+    assert {a: len(v) for a, v in stored_rows(session).items()} == expected_rows(okuma_rows[:8000])

@@ -39,15 +39,21 @@ class Worker:
         self.config: SourceConfig | None = None
         self.backoff_s = FIRST_BACKOFF_S
         self.gone = False
+        self.position: tuple | None = None  # the stored position the connector continues
 
     def _load(self) -> SourceConfig | None:
         with self.sessionmaker() as session:
             source = session.get(Source, self.source_id)
-            return None if source is None else SourceConfig.of(source)
+            if source is None:
+                return None
+            self.position = service.position(source)
+            return SourceConfig.of(source)
 
     def _record(self, poll) -> None:
+        poll.after = self.position
         with self.sessionmaker() as session:
             service.record_poll(session, self.source_id, poll)
+        self.position = poll.after
 
     def _set_state(self, state: str, error: str | None = None) -> None:
         with self.sessionmaker() as session:

@@ -182,14 +182,34 @@ class Poll:
     gaps: list[Gap] = field(default_factory=list)
     restarted: bool = False
     more: bool = False  # the machine has more waiting: poll again at once
+    # The stored position this poll continues from; record_poll refuses it if another poller
+    # (a second process on the same source) moved the position meanwhile.
+    after: tuple | None = None
 
     def sample_count(self) -> int:
         return sum(len(batch) for batches in self.samples.values() for batch in batches)
 
 
+class PositionMoved(Exception):
+    """Another poller stored this source's stream meanwhile: reload the position, retry."""
+
+
+def position(source: Source) -> tuple:
+    return (source.last_sequence, source.instance_id, dict(source.watermarks or {}))
+
+
 def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
-    """Store a poll's samples and readings with the stream position, in one transaction."""
-    source = get_source(session, source_id)
+    """Store a poll's samples and readings with the stream position, in one transaction.
+
+    The source row is locked first (FOR UPDATE on PostgreSQL) and its position compared with
+    the one the poll continues from: two pollers of one source never both store a stretch.
+    """
+    source = session.get(Source, source_id, with_for_update=True)
+    if source is None:
+        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no source {source_id}")
+    if poll.after is not None and position(source) != poll.after:
+        session.rollback()
+        raise PositionMoved(f"source {source_id} was advanced by another poller")
     axes = {
         axis.name: axis
         for axis in session.scalars(select(Axis).where(Axis.head_id == source.head_id))
@@ -230,6 +250,7 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
     source.last_error = None
     source.last_seen_at = utcnow()
     session.commit()
+    poll.after = position(source)
     return source
 
 

@@ -39,6 +39,13 @@ class Control:
         self.nodes: dict[str, object] = {}
         self.last: dict[str, ua.DataValue] = {}
         self.c_ids: dict[str, str] = {}
+        self.clock = datetime.now(UTC)  # source timestamps only move forward, across tests
+
+    def times(self, seconds: float) -> datetime:
+        """The start of the next ``seconds`` of source time: after everything written."""
+        start = max(datetime.now(UTC), self.clock) + timedelta(seconds=1)
+        self.clock = start + timedelta(seconds=seconds)
+        return start
 
     def run(self, coroutine):
         return self.loop.run_until_complete(coroutine)
@@ -58,7 +65,9 @@ class Control:
         interface = await objects.add_object(cnc, "CncInterface")
         axis_list = await interface.add_object(cnc, "CncAxisList")
         axis_c = await axis_list.add_object(cnc, "C")
-        direct = await axis_c.add_object(cnc, "PosDirect")
+        # CncAxisType: PosDirect is a CncPositionVariableType with the component ActPos;
+        # ActLoad comes from CncDriveType (percent)
+        direct = await axis_c.add_variable(cnc, "PosDirect", 0.0)
         c_nodes = {
             "angle": await direct.add_variable(cnc, "ActPos", 0.0),
             "load": await axis_c.add_variable(cnc, "ActLoad", 0.0),
@@ -121,7 +130,7 @@ def feed(control: Control, start: datetime, seconds: int) -> int:
     return seconds * 2
 
 
-def test_opcua_fills_a_and_c_across_a_server_restart(client, auth, head, control, drive):
+def test_opcua_fills_a_and_c_across_a_server_restart(client, auth, head, control, drive, session):
     axes = {"A": SINUMERIK, "C": control.c_ids}
     source = create_source(client, auth, control.url, axes=axes, interval_s=0.2)
     body = client.get(f"/api/v1/sources/{source['id']}", headers=auth["read"]).json()
@@ -130,7 +139,7 @@ def test_opcua_fills_a_and_c_across_a_server_restart(client, auth, head, control
     driver.step()  # connect, check the NodeIds, subscribe (initial values at t=creation)
     control.settle()
     driver.step()
-    start = datetime.now(UTC) + timedelta(seconds=1)  # source timestamps move forward per node
+    start = control.times(60)
     written = feed(control, start, 30)
     control.settle()
     driver.step()
@@ -154,7 +163,7 @@ def test_opcua_fills_a_and_c_across_a_server_restart(client, auth, head, control
     final = status(client, auth, source["id"])
     assert final["state"] == "streaming" and final["restarts"] == 1, final
     assert final["instance_id"] != first["instance_id"]
-    rows = stored_rows(client.app.state.sessionmaker())
+    rows = stored_rows(session)
     fed = [r for r in rows["A"] if r[0] >= start.timestamp()]
     assert len(fed) == written  # one row per time: load, current and the held angle
     assert len({r[0] for r in fed}) == written  # nothing twice

@@ -206,7 +206,7 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
     """
     source = session.get(Source, source_id, with_for_update=True)
     if source is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, f"no source {source_id}")
+        raise NotFound(f"no source {source_id}")
     if poll.after is not None and position(source) != poll.after:
         session.rollback()
         raise PositionMoved(f"source {source_id} was advanced by another poller")

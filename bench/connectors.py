@@ -3,9 +3,10 @@
 Per database (PostgreSQL by default, SQLite with ``--sqlite``), each a fresh head:
   1. REST: the same rows (t, current_a, position_deg) POSTed to ``…/current`` of the real server
      (uvicorn subprocess, one keep-alive connection) in batches of the connector's poll size;
-  2. MTConnect, simulated: an agent double (``shimcast.sim.mtconnect_agent``) holds the same
-     samples as observations (angle + load at each time, A and C); a worker follows the stream
-     (probe, current, sample in pages of 10,000) until caught up — over JSON v2, then over XML;
+  2. MTConnect, simulated: an agent double (``shimcast.sim.mtconnect_agent``, in a process of
+     its own) holds the same samples as observations (angle and load at each time); a worker
+     with a stored position before them follows the stream (probe, current, sample in pages
+     of 10,000) until caught up — over JSON v2, then over XML;
   3. MTConnect, real: the Okuma capture (``tests/data/mtconnect/okuma.txt``) replayed
      ``--okuma-repeats`` times with shifted timestamps; all 45 SAMPLE items are streamed, 4 are
      mapped (B→A, C→C), so most of what is parsed is skipped — as on a real machine;
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import multiprocessing
 import sys
 import time
 from datetime import UTC, datetime, timedelta
@@ -114,21 +116,37 @@ def follow(maker, settings, source_id: int, loop) -> float:
     return elapsed
 
 
-def mtconnect(
-    maker, settings, devices: bytes, rows: list, serial: str, axes: dict, wire: str, loop
-):
+def _agent_process(devices: bytes, rows: list, wire: str, pipe) -> None:
+    """The agent double in a process of its own (its Python serialisation would otherwise
+    compete with the connector for the GIL): filled, started, stopped on request."""
     agent = AgentDouble(devices, "OKUMA", buffer_size=len(rows) + 1000)
     agent.offer_json = wire == "json"
+    agent.push_many(rows)
     agent.start()
+    pipe.send((agent.url, agent.instance_id))
+    pipe.recv()
+    agent.stop()
+
+
+def mtconnect(maker, settings, devices: bytes, rows, serial: str, axes: dict, wire: str, loop):
+    """Stored samples, seconds, observations: a worker reads the filled agent from sequence 1."""
+    from shimcast.sources.models import Source
+
+    parent, child = multiprocessing.Pipe()
+    process = multiprocessing.Process(target=_agent_process, args=(devices, rows, wire, child))
+    process.start()
     try:
-        source_id = _source(maker, serial, "mtconnect", agent.url, axes)
-        follow(maker, settings, source_id, loop)  # probe + current on an empty stream
-        agent.push_many(rows)
+        url, instance_id = parent.recv()
+        source_id = _source(maker, serial, "mtconnect", url, axes)
+        with maker() as session:  # a stored position before the first observation
+            source = session.get(Source, source_id)
+            source.last_sequence, source.instance_id = 0, str(instance_id)
+            session.commit()
         elapsed = follow(maker, settings, source_id, loop)
-        stored = _stored(maker, source_id)
-        return stored, elapsed, len(rows)
+        return _stored(maker, source_id), elapsed, len(rows)
     finally:
-        agent.stop()
+        parent.send("stop")
+        process.join(timeout=10)
 
 
 def opcua(maker, settings, samples: dict, serial: str, loop) -> tuple[int, float]:
@@ -171,7 +189,8 @@ def opcua(maker, settings, samples: dict, serial: str, loop) -> tuple[int, float
                     ua.Variant(float(value), ua.VariantType.Double), SourceTimestamp=t
                 )
                 await nodes[name].write_value(data)
-            if i % 1000 == 999:
+            await asyncio.sleep(0)  # the server's writes never yield: let the client breathe
+            if i % 200 == 199:
                 await worker.step()
         while _stored(maker, source_id) - before < n and time.perf_counter() - began < 120:
             await asyncio.sleep(0.05)

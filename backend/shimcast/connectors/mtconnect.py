@@ -296,6 +296,21 @@ class AgentClient:
         return await self.streams("sample", {"from": from_sequence, "count": count})
 
 
+def _whole_times(streams: Streams, count: int) -> tuple[list[Observation], int]:
+    """A full page may end inside one time's observations (the angle in this page, the load in
+    the next): hold that time back to the next page, so one time makes one row."""
+    observations = streams.observations
+    if len(observations) < count or not observations:
+        return observations, streams.next_sequence
+    last_t = observations[-1].t_s
+    cut = len(observations)
+    while cut > 0 and observations[cut - 1].t_s == last_t:
+        cut -= 1
+    if cut == 0:  # a whole page of one time: take it as it is
+        return observations, streams.next_sequence
+    return observations[:cut], observations[cut].sequence
+
+
 def follower(config: SourceConfig, http: httpx.AsyncClient, reversal_window_s: float) -> Follower:
     return Follower(
         config, AgentClient(config.url, config.device, http), Assembly(config, reversal_window_s)
@@ -402,8 +417,9 @@ class Follower:
         if streams.instance_id != self.instance_id:
             await self._resync(poll, restarted=True)
             return self._position(poll)
-        self.assembly.into(poll, self._values(streams.observations, snapshot=False))
-        self.next_sequence = streams.next_sequence
+        observations, next_sequence = _whole_times(streams, self.count)
+        self.assembly.into(poll, self._values(observations, snapshot=False))
+        self.next_sequence = next_sequence
         poll.more = len(streams.observations) >= self.count
         return self._position(poll)
 

@@ -442,3 +442,66 @@ def test_csv_and_pdf_downloads(tab, server):
     assert "/api/v1/heads/DSH-0001/axes/A/report.pdf" in hrefs
     assert any(h.startswith("/api/v1/heads/DSH-0001/axes/A/backlash?") for h in hrefs)
     assert tab.errors == []
+
+
+def test_alert_wording_severities_and_bulk_acknowledge(tab, server):
+    tab.open("/")
+    page = tab.page
+    texts = page.evaluate(
+        """async () => {
+          const { alertText } = await import('/static/js/alerts.js');
+          const { angleUnit, severityChipHtml } = await import('/static/js/format.js');
+          const past = new Date(Date.now() - 3600e3).toISOString();
+          const soon = new Date(Date.now() + 5 * 86400e3).toISOString();
+          const chips = ['critical', 'major', 'minor', 'warning', 'info'].map((s) => {
+            const el = document.createElement('div');
+            el.innerHTML = severityChipHtml(s);
+            return [el.firstChild.className, el.textContent];
+          });
+          return {
+            now: alertText({ rule: 'adjustment_due', details: { due_p50: past } }),
+            soon: alertText({ rule: 'adjustment_due', details: { due_p50: soon } }),
+            limit: alertText({ rule: 'limit_exceeded',
+              details: { backlash_deg: 0.006, limit_deg: 0.005 } }, angleUnit(100, 'arcsec')),
+            limitUm: alertText({ rule: 'limit_exceeded',
+              details: { backlash_deg: 0.006, limit_deg: 0.005 } }, angleUnit(100, 'um')),
+            unknown: alertText({ rule: 'new_rule', summary: 'server words', details: {} }),
+            chips,
+          };
+        }"""
+    )
+    assert texts["now"] == "Adjustment due now"
+    assert "0.0 days" not in texts["soon"] and "in 5 days" in texts["soon"]
+    assert texts["limit"] == "Estimated backlash 21.6″ is above the 18.0″ limit"
+    # δ = β·r_p: 0.006° · π/180 · 100 mm = 10.47 µm
+    assert texts["limitUm"] == "Estimated backlash 10.5 µm is above the 8.73 µm limit"
+    assert texts["unknown"] == "server words"
+    assert [c[0] for c in texts["chips"]] == [
+        "chip sev-critical",
+        "chip sev-major",
+        "chip sev-minor",
+        "chip sev-warning",
+        "chip sev-info",
+    ]
+    assert [c[1] for c in texts["chips"]] == ["critical", "major", "minor", "warning", "info"]
+
+    serial = "ACK-1"
+    make_head(server, serial)
+    for axis in ("A", "C"):
+        post_readings(server, serial, axis, [90, 60, 30, 10])
+        post_readings_above_limit(server, serial, axis, 0.012)
+    firing = server.get(f"/api/v1/alerts?serial={serial}&status=firing")["items"]
+    assert len(firing) >= 2
+    tab.open(f"/heads/{serial}")
+    tab.sign_in(server.keys["maintain"])
+    page.check("#alerts .ack-all")
+    page.click("#alerts button[data-ack-selected]")
+    page.wait_for_function(
+        "document.querySelectorAll('#alerts li[data-status=firing]').length === 0", timeout=10_000
+    )
+    states = {a["status"] for a in server.get(f"/api/v1/alerts?serial={serial}")["items"]}
+    assert "firing" not in states
+    # "acknowledged" is said once per alert line.
+    for line in page.locator("#alerts li[data-status=acknowledged] .summary").all_inner_texts():
+        assert line.count("acknowledged") == 1, line
+    assert tab.errors == []

@@ -2,6 +2,7 @@
 // card, alerts, jobs, positioning, and the adjustment and CSV upload forms.
 import { ApiError, api, apiKey, describeError, enc, features } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
+import { refreshSources } from "./sources.js";
 import { parseReadingsCsv, serverRowErrors } from "./csv.js";
 import {
   DAY_MS, angleUnit, chipHtml, dueReasonKey, esc, fmtDate, fmtDateTime, fmtForce, fmtMm,
@@ -695,7 +696,10 @@ async function main() {
     renderShim();
     renderDownloads(await features());
     loadCompareOptions(); // not awaited: the comparison list is not part of the first view
-    await Promise.all([drawTrend(), drawFriction(), drawPositioning(), refreshJobsThenAlerts()]);
+    await Promise.all([
+      drawTrend(), drawFriction(), drawPositioning(), refreshJobsThenAlerts(),
+      refreshSources(document.getElementById("sources-section"), serial, axisName),
+    ]);
   } catch (error) {
     showNotFound(error.status === 404 ? t("axis.not_found", { serial, axis: axisName })
       : t("axis.load_failed", { error: describeError(error) }));

@@ -1,0 +1,49 @@
+// The axis page's machine-connection panel: the sources that feed this axis (MTConnect agents,
+// OPC UA servers), their state and counters, and the gaps they could not deliver.
+import { api, describeError, enc } from "./api.js";
+import { esc, fmtDateTime } from "./format.js";
+import { t } from "./i18n.js";
+
+function gapText(gap) {
+  if (gap.kind === "out_of_range") {
+    return t("sources.gap.out_of_range", {
+      from: gap.from_sequence ?? "?",
+      to: gap.to_sequence ?? "?",
+      lost: gap.lost ?? "?",
+    });
+  }
+  return t("sources.gap.restart");
+}
+
+function sourceHtml(source, gaps) {
+  const s = source.status;
+  const error = s.last_error ? `<p class="muted">${esc(t("sources.last_error"))}: ${esc(s.last_error)}</p>` : "";
+  const gapItems = gaps.items.map((g) =>
+    `<li><time datetime="${esc(g.detected_at)}">${esc(fmtDateTime(g.detected_at))}</time> — ${esc(gapText(g))}</li>`).join("");
+  return `<article class="source" data-source="${source.id}">
+    <p><strong>${esc(source.kind === "opcua" ? "OPC UA" : "MTConnect")}</strong> ${esc(source.url)}
+      <span class="chip" data-state="${esc(s.state)}">${esc(t(`sources.state.${s.state}`))}</span></p>
+    <p>${esc(t("sources.counts", { samples: s.samples, gaps: s.gaps, restarts: s.restarts }))}
+      ${s.last_seen_at ? ` · ${esc(t("sources.last_seen"))} ${esc(fmtDateTime(s.last_seen_at))}` : ""}</p>
+    ${error}
+    ${gapItems ? `<ul class="gaps">${gapItems}</ul>` : ""}
+  </article>`;
+}
+
+/** Show the panel when a source maps this axis; it stays hidden otherwise (or without access). */
+export async function refreshSources(section, serial, axis) {
+  const body = section.querySelector(".sources-body");
+  try {
+    const page = await api(`/api/v1/sources?serial=${enc(serial)}`);
+    const mine = page.items.filter((source) => source.axes && source.axes[axis]);
+    if (!mine.length) return;
+    const gaps = await Promise.all(
+      mine.map((source) => api(`/api/v1/sources/${source.id}/gaps?limit=5`)));
+    body.innerHTML = mine.map((source, i) => sourceHtml(source, gaps[i])).join("");
+    section.classList.remove("hidden");
+  } catch (error) {
+    if (error.status === 401 || error.status === 403) return; // a reader without the key
+    body.textContent = describeError(error);
+    section.classList.remove("hidden");
+  }
+}

@@ -4,7 +4,16 @@ import time
 
 import numpy as np
 import pytest
-from connector_helpers import create_source
+from connector_helpers import (  # noqa: F401 (fixtures are found by name)
+    agent,
+    create_source,
+    devices_xml,
+    drive,
+    drive_loop,
+    okuma_rows,
+    settings,
+    streams_schema,
+)
 from sqlalchemy import select
 
 from shimcast.measurements.bulk import CurrentBatch

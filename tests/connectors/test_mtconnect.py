@@ -8,11 +8,18 @@ import math
 
 import numpy as np
 import pytest
-from connector_helpers import (
+from connector_helpers import (  # noqa: F401 (fixtures are found by name)
+    agent,
     create_source,
+    devices_xml,
+    drive,
+    drive_loop,
     expected_rows,
+    okuma_rows,
+    settings,
     status,
     stored_rows,
+    streams_schema,
 )
 from lxml import etree
 
@@ -173,8 +180,7 @@ def test_sources_run_inside_the_server(db_url, agent, okuma_rows):
     from shimcast.config import Settings
     from shimcast.main import create_app
 
-    settings = Settings(database_url=db_url, sources_refresh_s=0.1)
-    app = create_app(settings)
+    app = create_app(Settings(database_url=db_url, sources_refresh_s=0.1))
     with app.state.sessionmaker() as session:
         headers = {"Authorization": f"Bearer {create_key(session, 'admin', 'test')[1]}"}
     with TestClient(app) as client:

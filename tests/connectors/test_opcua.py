@@ -13,7 +13,18 @@ from datetime import UTC, datetime, timedelta
 
 import pytest
 from asyncua import Server, ua
-from connector_helpers import create_source, status, stored_rows
+from connector_helpers import (  # noqa: F401 (fixtures are found by name)
+    agent,
+    create_source,
+    devices_xml,
+    drive,
+    drive_loop,
+    okuma_rows,
+    settings,
+    status,
+    stored_rows,
+    streams_schema,
+)
 
 SINUMERIK = {
     "angle": "ns=2;s=/Channel/MachineAxis/measPos2[u1,4]",
@@ -48,7 +59,7 @@ class Control:
         return start
 
     def run(self, coroutine):
-        return self.loop.run_until_complete(coroutine)
+        return self.loop.run(coroutine)
 
     async def _start(self) -> None:
         server = Server()

@@ -38,9 +38,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI):
         periodic = Periodic(app.state.sessionmaker, settings, hub, listener)
         periodic.start()
-        connectors = ConnectorRuntime(app.state.sessionmaker, settings)
+        connectors = ConnectorRuntime(
+            app.state.sessionmaker, settings, leadership=periodic.leadership
+        )
         if settings.sources_enabled:
-            connectors.start()  # single process for now: every enabled source polled here
+            connectors.start()  # the sources are polled by the leading replica only
         try:
             yield
         finally:

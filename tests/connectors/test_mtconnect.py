@@ -6,6 +6,7 @@ in PERCENT) stands for the head's A axis, its C axis (``LC3actw``, ``LC3load``) 
 
 import math
 
+import httpx
 import numpy as np
 import pytest
 from connector_helpers import (  # noqa: F401 (fixtures are found by name)
@@ -212,3 +213,28 @@ def test_two_pollers_of_one_source_store_nothing_twice(
         two.step()
         one.step()
     assert {a: len(v) for a, v in stored_rows(session).items()} == expected_rows(okuma_rows[:8000])
+
+
+def test_only_the_leading_replica_polls(app, client, auth, head, agent, drive_loop):
+    """Several replicas: the runtime of a replica that does not hold the lead runs no worker."""
+    from shimcast.connectors.runner import ConnectorRuntime
+
+    class Lead:
+        is_leader = False
+
+    source = create_source(client, auth, agent.url)
+    lead = Lead()
+    runtime = ConnectorRuntime(app.state.sessionmaker, app.state.settings, leadership=lead)
+
+    async def refreshed() -> set[int]:
+        if runtime.http is None:
+            runtime.http = httpx.AsyncClient(trust_env=False)
+        await runtime.refresh()
+        return set(runtime.workers)
+
+    assert drive_loop.run(refreshed()) == set()
+    lead.is_leader = True
+    assert drive_loop.run(refreshed()) == {source["id"]}
+    lead.is_leader = False  # the lead moved to another replica
+    assert drive_loop.run(refreshed()) == set()
+    drive_loop.run(runtime.stop())

@@ -136,10 +136,20 @@ class Worker:
 class ConnectorRuntime:
     """Starts, restarts and stops workers as sources are added, changed, disabled or deleted."""
 
-    def __init__(self, sessionmaker, settings: Settings, source_ids: set[int] | None = None):
+    def __init__(
+        self,
+        sessionmaker,
+        settings: Settings,
+        source_ids: set[int] | None = None,
+        leadership=None,
+    ):
         self.sessionmaker = sessionmaker
         self.settings = settings
         self.source_ids = source_ids
+        # With several replicas only the leader (shimcast.leader) polls; a replica that loses
+        # the lead stops its workers at the next refresh (the stored position arbitrates the
+        # overlap of a handover: a poll continuing from a moved position is refused).
+        self.leadership = leadership
         self.workers: dict[int, tuple[str, asyncio.Task]] = {}
         self.http: httpx.AsyncClient | None = None
         self.task: asyncio.Task | None = None
@@ -159,6 +169,8 @@ class ConnectorRuntime:
         except SQLAlchemyError as error:
             log.error("sources not read: %s", error)
             return
+        if self.leadership is not None and not self.leadership.is_leader:
+            wanted = {}
         for source_id, (version, task) in list(self.workers.items()):
             if wanted.get(source_id) != version or task.done():
                 task.cancel()

@@ -124,4 +124,5 @@ def every(name: str, interval_s: float, job: Callable[[], object], *, at_start: 
                 log.exception("periodic job %s failed", name, extra={"job": name})
             ran_since_leading = True
 
+    timer.__name__ = name
     return timer

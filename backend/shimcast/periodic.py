@@ -31,6 +31,11 @@ from shimcast.measurements import partitions
 
 log = logging.getLogger(__name__)
 
+STOP_TIMEOUT_S = 20.0
+"""Longest wait for background tasks at shutdown: above one webhook timeout (10 s by default),
+so a worker's batch in flight is still recorded."""
+RELEASE_TIMEOUT_S = 5.0
+
 
 def refresh_all(maker: sessionmaker[Session], stop: threading.Event) -> int:
     """Re-derive and judge every axis at the present time; returns how many were done."""
@@ -104,14 +109,18 @@ class Periodic:
         settings, maker = self.settings, self.maker
         spawn = self.tasks.append
         if self.listener is not None:
-            spawn(asyncio.create_task(self.listener.run()))
+            spawn(asyncio.create_task(self.listener.run(), name="event-listener"))
         if settings.alerts_worker_enabled:
             # Outbox workers pick up deliveries left pending by an earlier run.
             sqlite = settings.database_url.startswith("sqlite")
             count = 1 if sqlite else settings.alerts_worker_count
             for _ in range(count):
-                spawn(asyncio.create_task(worker_loop(maker, settings, self.hub)))
-        spawn(asyncio.create_task(self.leadership.run()))
+                spawn(
+                    asyncio.create_task(
+                        worker_loop(maker, settings, self.hub), name="outbox-worker"
+                    )
+                )
+        spawn(asyncio.create_task(self.leadership.run(), name="leader-election"))
         timers = []
         if settings.alerts_refresh_enabled:
             refresh = partial(refresh_all, maker, self.stop_event)
@@ -124,18 +133,34 @@ class Periodic:
                 every("samples_upkeep", settings.samples_upkeep_interval_s, upkeep, at_start=True)
             )
         for timer in timers:
-            spawn(asyncio.create_task(timer(self.leadership)))
+            spawn(asyncio.create_task(timer(self.leadership), name=f"timer-{timer.__name__}"))
 
     async def stop(self) -> None:
+        """Cancel every task and wait for them, but never longer than ``STOP_TIMEOUT_S``.
+
+        A worker finishes the batch it is sending first (at most one webhook timeout); a task
+        still running past the bound is logged by name and left behind, so shutdown (Ctrl-C,
+        a replica stopped by its orchestrator) cannot hang on one stuck connection."""
         self.stop_event.set()
         for task in self.tasks:
             task.cancel()
-        for task in self.tasks:
-            try:
-                await task
-            except asyncio.CancelledError:
-                pass
-            except Exception:
-                log.exception("background task failed")
+        if self.tasks:
+            done, pending = await asyncio.wait(self.tasks, timeout=STOP_TIMEOUT_S)
+            for task in done:
+                if not task.cancelled() and task.exception() is not None:
+                    log.error(
+                        "background task %s failed", task.get_name(), exc_info=task.exception()
+                    )
+            if pending:
+                names = ", ".join(sorted(task.get_name() for task in pending))
+                log.error(
+                    "background tasks still running %s s after shutdown: %s", STOP_TIMEOUT_S, names
+                )
         self.tasks.clear()
-        await self.leadership.release()
+        try:
+            await asyncio.wait_for(self.leadership.release(), RELEASE_TIMEOUT_S)
+        except TimeoutError:
+            log.error(
+                "leader lock not released within %s s; the server frees it with the connection",
+                RELEASE_TIMEOUT_S,
+            )

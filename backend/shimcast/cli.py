@@ -4,6 +4,7 @@ import logging.config
 from typing import Annotated
 
 import typer
+import uvicorn
 
 from shimcast.config import get_settings
 
@@ -71,6 +72,18 @@ def keys_create(
     typer.echo(raw_key)
 
 
+class StoppableServer(uvicorn.Server):
+    """uvicorn's server, except that a stop by SIGINT/SIGTERM ends the process with status 0.
+
+    uvicorn re-raises the signal after its graceful shutdown, so the process dies of it and
+    ``make run`` reports ``Error 143`` (SIGTERM) for a stop that went as asked.
+    """
+
+    def handle_exit(self, sig, frame) -> None:
+        super().handle_exit(sig, frame)
+        self._captured_signals.clear()
+
+
 @app.command()
 def serve(
     host: Annotated[str, typer.Option()] = "127.0.0.1",
@@ -79,9 +92,7 @@ def serve(
         bool, typer.Option("--demo-if-empty", help="Load the demo fleet into an empty database.")
     ] = False,
 ) -> None:
-    """Migrate, then serve the API and the dashboard."""
-    import uvicorn
-
+    """Migrate, then serve the API and the dashboard (Ctrl-C or SIGTERM stop it, status 0)."""
     from shimcast.main import create_app
     from shimcast.observability.logs import logging_config
 
@@ -91,7 +102,7 @@ def serve(
     migrate()
     if demo_if_empty:
         demo()
-    uvicorn.run(create_app(), host=host, port=port, log_config=config)
+    StoppableServer(uvicorn.Config(create_app(), host=host, port=port, log_config=config)).run()
 
 
 @app.command()

@@ -5,7 +5,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from shimcast import __version__, errors
+from shimcast import __version__, csv_lists, errors
 from shimcast.alerts import outbox
 from shimcast.alerts.fanout import Listener
 from shimcast.alerts.hub import AlertHub
@@ -56,6 +56,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version=__version__,
         description="Backlash forecasts and shim recommendations for split-worm A/C axis drives.",
         lifespan=lifespan,
+        docs_url=None,  # /docs and /redoc come from shimcast.web with locally served assets
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.engine = engine
@@ -67,6 +69,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         listener = Listener(settings.database_url, app.state.sessionmaker, hub)
     app.state.alerts_listener = listener
     errors.install(app)
+    csv_lists.install(app)
     app.add_middleware(RequestContextMiddleware)
     for router in (
         fleet_router,

@@ -7,6 +7,8 @@ from typing import Annotated, Generic, TypeVar
 from fastapi import Path, Query
 from pydantic import AfterValidator, AwareDatetime, BaseModel, BeforeValidator, ConfigDict, Field
 
+from shimcast.core.units import ARCSEC_PER_DEG
+
 ISO_DATE = re.compile(r"^\d{4}-\d{2}-\d{2}")
 FUTURE_TOLERANCE = timedelta(days=1)
 """How far ahead of the server clock a measured time may lie (clock skew of a gateway)."""
@@ -14,6 +16,26 @@ EARLIEST = datetime(2000, 1, 1, tzinfo=UTC)
 """Anything earlier is a unit or clock error: no such drive was monitored then."""
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+
+
+def _below_one_degree(value_deg: float) -> float:
+    if value_deg < 1:
+        return value_deg
+    if value_deg < ARCSEC_PER_DEG:
+        raise ValueError(
+            f"must be below 1 degree; {value_deg:g} looks like arc-seconds: send "
+            f"{value_deg / ARCSEC_PER_DEG:.6g} ({value_deg:g}″ / 3600)"
+        )
+    raise ValueError("must be below 1 degree (backlash is given in degrees)")
+
+
+BacklashDeg = Annotated[
+    FiniteFloat,
+    Field(ge=0, json_schema_extra={"exclusiveMaximum": 1}),
+    AfterValidator(_below_one_degree),
+]
+"""A backlash in degrees, 0 ≤ β < 1; a value of 1 or more is answered with the arc-seconds hint
+(calibrators report ″, the API takes °)."""
 
 
 def _iso_text(value: object) -> object:

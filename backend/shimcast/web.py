@@ -2,9 +2,11 @@
 
 from pathlib import Path
 
+import fastapi_offline
 import plotly
 from fastapi import APIRouter, Request
-from fastapi.responses import FileResponse
+from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
+from fastapi.responses import FileResponse, HTMLResponse
 
 from shimcast.config import get_settings
 from shimcast.errors import NotFound
@@ -12,6 +14,14 @@ from shimcast.errors import NotFound
 router = APIRouter(include_in_schema=False)
 
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+DOCS_ASSETS_DIR = Path(fastapi_offline.__file__).parent / "static"
+"""Swagger UI and ReDoc as the fastapi-offline package ships them: /docs works without internet."""
+DOCS_ASSETS = {
+    "swagger-ui-bundle.js": "text/javascript",
+    "swagger-ui.css": "text/css",
+    "redoc.standalone.js": "text/javascript",
+    "favicon.png": "image/png",
+}
 DEFAULT_FRONTEND_DIR = Path(__file__).resolve().parents[2] / "frontend"
 
 
@@ -47,6 +57,39 @@ def plotly_js() -> FileResponse:
     return FileResponse(
         PLOTLY_JS,
         media_type="text/javascript",
+        headers={"Cache-Control": "public, max-age=86400"},
+    )
+
+
+@router.get("/docs")
+def swagger_ui(request: Request) -> HTMLResponse:
+    return get_swagger_ui_html(
+        openapi_url=request.app.openapi_url,
+        title=f"{request.app.title} API",
+        swagger_js_url="/vendor/docs/swagger-ui-bundle.js",
+        swagger_css_url="/vendor/docs/swagger-ui.css",
+        swagger_favicon_url="/vendor/docs/favicon.png",
+    )
+
+
+@router.get("/redoc")
+def redoc(request: Request) -> HTMLResponse:
+    return get_redoc_html(
+        openapi_url=request.app.openapi_url,
+        title=f"{request.app.title} API",
+        redoc_js_url="/vendor/docs/redoc.standalone.js",
+        redoc_favicon_url="/vendor/docs/favicon.png",
+        with_google_fonts=False,
+    )
+
+
+@router.get("/vendor/docs/{name}")
+def docs_asset(name: str) -> FileResponse:
+    if name not in DOCS_ASSETS:
+        raise NotFound(f"no documentation asset {name!r}")
+    return FileResponse(
+        DOCS_ASSETS_DIR / name,
+        media_type=DOCS_ASSETS[name],
         headers={"Cache-Control": "public, max-age=86400"},
     )
 

@@ -23,9 +23,10 @@ from shimcast.alerts.schemas import (
     WebhookIn,
     WebhookOut,
 )
-from shimcast.auth.dependencies import authorise, bearer, require_scope
+from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
 from shimcast.database import SessionDep
+from shimcast.fleet.dependencies import AxisQuery
 from shimcast.schemas import Id, Offset, Page
 
 router = APIRouter(prefix="/api/v1", tags=["alerts"])
@@ -42,7 +43,7 @@ def get_alerts(
         AlertStatus | None, Query(description="firing, acknowledged, resolved")
     ] = None,
     serial: str | None = None,
-    axis: str | None = None,
+    axis: AxisQuery = None,
     severity: Severity | None = None,
     rule: Rule | None = None,
     limit: Limit = 100,
@@ -133,7 +134,7 @@ def _last_event_id(request: Request) -> int | None:
     responses={200: {"content": {"text/event-stream": {}}}},
 )
 async def events(
-    request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]
+    request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, READ_CREDENTIALS]
 ):
     """Server-Sent Events: ``event: alert``, ``id`` the event id, data ``{"type", "alert"}``; a
     ping every 15 s. With ``Last-Event-ID`` the events after that id come first (up to 1000)."""

@@ -20,6 +20,9 @@ bearer = HTTPBearer(
     scheme_name="bearer",
     description="`Authorization: Bearer <key>`; keys come from `shimcast keys create`.",
 )
+READ_CREDENTIALS = Security(bearer, scopes=["read"])
+"""The bearer credentials of a route that checks the read scope itself (a stream, a calendar
+feed); declared with the scope so OpenAPI names it."""
 HOW_TO_SEND = "send the key as 'Authorization: Bearer <key>'"
 
 

@@ -9,13 +9,13 @@ from shimcast.core.mechanics import WormCalculation, WormDrive, evaluate_worm
 from shimcast.errors import Unprocessable
 from shimcast.fleet.schemas import DriveIn
 from shimcast.fleet.service import geometry_problems
-from shimcast.schemas import FiniteFloat
+from shimcast.schemas import BacklashDeg, FiniteFloat
 
 router = APIRouter(prefix="/api/v1/calc", tags=["calc"])
 
 
 class WormCalcIn(DriveIn):
-    backlash_deg: Annotated[FiniteFloat, Field(ge=0, lt=1)]
+    backlash_deg: BacklashDeg
     torque_nm: Annotated[FiniteFloat, Field(ge=0, le=1e7)] | None = None
     temperature_rise_k: Annotated[FiniteFloat, Field(ge=-200, le=500)] | None = None
 

@@ -7,14 +7,23 @@ not a 422).
 
 from typing import Annotated
 
-from fastapi import Depends
+from fastapi import Depends, Path, Query
 
 from shimcast.database import SessionDep
-from shimcast.fleet.models import Axis
+from shimcast.fleet.models import AXIS_NAMES, Axis
 from shimcast.fleet.service import get_axis
 
+AxisPath = Annotated[
+    str,
+    # An enum in OpenAPI, but a plain string to the validator: an axis the head lacks is a 404.
+    Path(json_schema_extra={"enum": list(AXIS_NAMES)}, description="The rotary axis, A or C."),
+]
 
-def axis_from_path(serial: str, axis: str, session: SessionDep) -> Axis:
+AxisQuery = Annotated[str | None, Query(json_schema_extra={"enum": list(AXIS_NAMES)})]
+"""An axis filter of a list: A or C."""
+
+
+def axis_from_path(serial: str, axis: AxisPath, session: SessionDep) -> Axis:
     return get_axis(session, serial, axis)
 
 

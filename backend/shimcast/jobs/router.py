@@ -6,10 +6,10 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import Response
 
-from shimcast.auth.dependencies import authorise, bearer, require_scope
+from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
 from shimcast.database import SessionDep, utcnow
-from shimcast.fleet.dependencies import AxisDep
+from shimcast.fleet.dependencies import AxisDep, AxisQuery
 from shimcast.jobs import service
 from shimcast.jobs.calendar import jobs_calendar
 from shimcast.jobs.schemas import JobCompleted, JobIn, JobOut, JobPatch, JobStatus
@@ -41,7 +41,7 @@ def get_jobs(
     status: JobStatus | None = None,
     site: str | None = None,
     serial: str | None = None,
-    axis: Annotated[str | None, Query(json_schema_extra={"enum": ["A", "C"]})] = None,
+    axis: AxisQuery = None,
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[JobOut]:
@@ -76,7 +76,7 @@ def get_jobs_calendar(
             "part of the subscribed URL, so give only a read key.",
         ),
     ] = None,
-    credentials=Depends(bearer),
+    credentials=READ_CREDENTIALS,
 ) -> Response:
     """Open jobs as an iCalendar feed (scope read; with public read no key is needed)."""
     raw_key = key if key is not None else (credentials.credentials if credentials else None)

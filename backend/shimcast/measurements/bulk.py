@@ -66,7 +66,8 @@ def _load(raw: bytes, allowed: tuple[str, ...]) -> dict:
         raise BatchError(422, [], "the body must be a JSON object of columns", "dict_type")
     unknown = sorted(set(body) - set(allowed))
     if unknown:
-        raise BatchError(422, [unknown[0]], "unknown column", "extra_forbidden")
+        msg = f"unknown column {unknown[0]!r}; the columns are {', '.join(allowed)}"
+        raise BatchError(422, [unknown[0]], msg, "extra_forbidden")
     return body
 
 

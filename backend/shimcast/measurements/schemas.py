@@ -6,10 +6,9 @@ from typing import Annotated, Literal
 from pydantic import AfterValidator, Field, StringConstraints
 
 from shimcast.core.estimation import METHODS
-from shimcast.schemas import FiniteFloat, OutModel, PastTime, StrictModel
+from shimcast.schemas import BacklashDeg, FiniteFloat, OutModel, PastTime, StrictModel
 
 Method = Literal[METHODS]  # the filter's list: every accepted method has a noise level
-BacklashDeg = Annotated[FiniteFloat, Field(ge=0, lt=1)]
 TemperatureC = Annotated[FiniteFloat, Field(ge=-40, le=150)]
 Text200 = Annotated[str, StringConstraints(max_length=200)]
 

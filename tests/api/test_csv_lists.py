@@ -1,0 +1,108 @@
+"""Every list answers CSV (``?format=csv`` or ``Accept: text/csv``) with the columns of its JSON."""
+
+import csv
+import io
+import re
+from datetime import UTC, datetime, timedelta
+
+import pytest
+from alerts_helpers import exceed_limit
+
+from shimcast.csv_lists import api_routes, cell, columns_of, page_item_model
+
+
+def rows(response) -> list[list[str]]:
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"] == "text/csv; charset=utf-8"
+    return list(csv.reader(io.StringIO(response.content.decode("utf-8-sig"))))
+
+
+def list_routes(app) -> list:
+    return [r for r in api_routes(app) if page_item_model(r) is not None and "GET" in r.methods]
+
+
+def test_every_list_route_answers_csv_with_its_columns(client, auth, head):
+    exceed_limit(client, auth["ingest"])  # readings and alerts to list
+    hook = client.post(
+        "/api/v1/webhooks", json={"url": "https://hooks.example.com/x"}, headers=auth["admin"]
+    ).json()
+    ids = {"serial": "DSH-0001", "axis": "A", "webhook_id": str(hook["id"]), "source_id": "1"}
+    routes = list_routes(client.app)
+    assert len(routes) >= 10  # heads, four measurement lists, alerts, webhooks, jobs, …
+    for route in routes:
+        path = re.sub(r"\{(\w+)\}", lambda m: ids[m.group(1)], route.path_format)
+        json_page = client.get(path, headers=auth["admin"])
+        if json_page.status_code == 404:  # e.g. no source 1: the CSV answer is the same 404
+            assert client.get(path, params={"format": "csv"}, headers=auth["admin"]).json() == (
+                json_page.json()
+            )
+            continue
+        assert json_page.status_code == 200, (path, json_page.text)
+        table = rows(client.get(path, params={"format": "csv"}, headers=auth["admin"]))
+        assert table[0] == columns_of(page_item_model(route)), path
+        assert len(table) - 1 == len(json_page.json()["items"]), path
+        by_accept = client.get(path, headers={**auth["admin"], "Accept": "text/csv"})
+        assert rows(by_accept) == table, path
+
+
+def test_csv_cells_are_the_json_values(client, auth, head):
+    exceed_limit(client, auth["ingest"])
+    url = "/api/v1/heads/DSH-0001/axes/A/backlash"
+    items = client.get(url, params={"limit": 5}, headers=auth["read"]).json()["items"]
+    response = client.get(url, params={"limit": 5, "format": "csv"}, headers=auth["read"])
+    assert response.headers["x-total-count"] == "20"
+    assert response.headers["content-disposition"] == 'attachment; filename="backlash.csv"'
+    header, *body = rows(response)
+    assert len(body) == 5
+    for item, row in zip(items, body, strict=True):
+        record = dict(zip(header, row, strict=True))
+        assert float(record["backlash_deg"]) == item["backlash_deg"]
+        assert record["measured_at"] == item["measured_at"]
+        assert record["method"] == item["method"] and record["key"] == ""
+    alerts = rows(client.get("/api/v1/alerts?format=csv", headers=auth["read"]))
+    details = alerts[0].index("details")
+    assert alerts[1][details].startswith("{")  # free-form objects as compact JSON
+
+
+def test_nested_models_become_dotted_columns_and_formulas_are_defused(client, auth):
+    client.post(
+        "/api/v1/heads",
+        json={"serial": "DSH-0002", "name": '=HYPERLINK("http://x")', "site": "Fürth"},
+        headers=auth["admin"],
+    )
+    header, row = rows(client.get("/api/v1/heads?format=csv", headers=auth["read"]))
+    record = dict(zip(header, row, strict=True))
+    assert record["name"] == '\'=HYPERLINK("http://x")' and record["site"] == "Fürth"
+    assert record["axes"].startswith("[{")  # a list of axes stays one JSON cell
+    soon = (datetime.now(UTC) + timedelta(days=2)).isoformat()
+    client.post(
+        "/api/v1/heads/DSH-0002/axes/A/jobs", json={"planned_for": soon}, headers=auth["maintain"]
+    )
+    header, row = rows(client.get("/api/v1/jobs?format=csv", headers=auth["read"]))
+    assert "recommendation" in header and row[header.index("late")] == "false"
+    assert cell(-0.25) == "-0.25" and cell(True) == "true" and cell(None) == ""
+    assert cell("-1 mm") == "'-1 mm" and cell({"a": [1]}) == '{"a":[1]}'
+
+
+@pytest.mark.parametrize(
+    ("path", "params", "status"),
+    [
+        ("/api/v1/heads", {"format": "xml"}, 422),
+        ("/api/v1/heads/DSH-0001", {"format": "csv"}, 406),  # not a list
+        ("/api/v1/heads/NOPE/axes/A/backlash", {"format": "csv"}, 404),
+        ("/api/v1/heads", {"format": "json"}, 200),
+    ],
+)
+def test_csv_errors(client, auth, head, path, params, status):
+    response = client.get(path, params=params, headers=auth["read"])
+    assert response.status_code == status, response.text
+    assert response.headers["content-type"].startswith("application/json")
+    if status == 422:
+        assert response.json()["detail"][0]["loc"] == ["query", "format"]
+
+
+def test_openapi_documents_csv_on_lists(client):
+    spec = client.get("/openapi.json").json()
+    operation = spec["paths"]["/api/v1/jobs"]["get"]
+    assert "format" in [p["name"] for p in operation["parameters"]]
+    assert "text/csv" in operation["responses"]["200"]["content"]

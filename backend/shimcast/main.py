@@ -22,6 +22,7 @@ from shimcast.observability.metrics import instrument_pool, mark_process_dead
 from shimcast.observability.requests import RequestContextMiddleware
 from shimcast.observability.router import router as metrics_router
 from shimcast.periodic import Periodic
+from shimcast.reports.router import router as reports_router
 from shimcast.sources.router import router as sources_router
 from shimcast.web import frontend_dir
 from shimcast.web import router as web_router
@@ -77,6 +78,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         estimates_router,
         alerts_router,
         jobs_router,
+        reports_router,
         calc_router,
         sources_router,
         metrics_router,

@@ -1,0 +1,106 @@
+"""The technician's PDF sheets: rendered on the server, their text extracted and checked."""
+
+import io
+from datetime import UTC, datetime, timedelta
+
+from alerts_helpers import LIMIT_DEG, exceed_limit
+from pypdf import PdfReader
+
+AXIS = "/api/v1/heads/DSH-0001/axes/A"
+
+
+def pdf_text(response) -> tuple[int, str]:
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"] == "application/pdf"
+    reader = PdfReader(io.BytesIO(response.content))
+    return len(reader.pages), "\n".join(page.extract_text() for page in reader.pages)
+
+
+def positioning_run(measured_at: datetime, reversal_deg: float) -> dict:
+    targets = [-90.0, 0.0, 90.0]
+    forward = [[0.0004 + 0.00002 * ((i + j) % 3 - 1) for j in range(3)] for i in range(3)]
+    return {
+        "measured_at": measured_at.isoformat(),
+        "targets_deg": targets,
+        "forward": forward,
+        "backward": [[x - reversal_deg for x in run] for run in forward],
+    }
+
+
+def test_axis_sheet_holds_what_the_technician_needs(client, auth, head):
+    now = datetime.now(UTC)
+    run = client.post(
+        f"{AXIS}/positioning",
+        json=positioning_run(now - timedelta(days=60), 0.0031),
+        headers=auth["ingest"],
+    )
+    assert run.status_code == 201, run.text
+    client.post(
+        f"{AXIS}/adjustments",
+        json={
+            "performed_at": (now - timedelta(days=50)).isoformat(),
+            "shim_change_mm": -0.12,
+            "backlash_before_deg": 0.0031,
+            "backlash_after_deg": 0.0009,
+            "technician": "R. Huber",
+            "note": "core shaft re-clamped",
+        },
+        headers=auth["maintain"],
+    )
+    exceed_limit(client, auth["ingest"])
+    job = client.post(
+        f"{AXIS}/jobs",
+        json={"planned_for": (now + timedelta(days=2)).isoformat(), "assignee": "M. Rossi"},
+        headers=auth["maintain"],
+    ).json()
+    shim = client.get(f"{AXIS}/shim", headers=auth["read"]).json()
+    figures = run.json()["figures"]
+
+    pages, text = pdf_text(client.get(f"{AXIS}/report.pdf", headers=auth["read"]))
+    assert pages >= 1
+    assert "Shimcast maintenance sheet DSH-0001 axis A" in text
+    assert "Axis A of DSH-0001" in text and "Axis C" not in text
+    assert "Status overdue" in text
+    assert f"{LIMIT_DEG:.5f}° ({LIMIT_DEG * 3600:.1f} arcsec)" in text
+    assert "backlash (arcsec)" in text and "forecast P50" in text and "limit" in text  # chart
+    assert f"{shim['shim_now_mm']:.3f} mm -> {shim['shim_new_mm']:.3f} mm" in text
+    assert f"{shim['shim_change_mm']:+.3f} mm (negative = thinner shim)" in text
+    assert "Force check" in text and f"{shim['clamping_force_required_n']:,.0f} N" in text
+    assert "Thermal note" in text
+    assert "ISO 230-2, last positioning run" in text
+    assert f"{figures['mean_reversal_value_deg']:.5f}°" in text
+    assert "B mean, mean reversal value" in text
+    assert "Adjustment history" in text and "R. Huber" in text and "core shaft re-clamped" in text
+    assert "-0.120 mm" in text
+    assert "Open jobs" in text and f"#{job['id']}" in text and "M. Rossi" in text
+
+
+def test_head_sheet_has_every_axis_on_its_own_page(client, auth, head):
+    exceed_limit(client, auth["ingest"], axis="C")
+    pages, text = pdf_text(client.get("/api/v1/heads/DSH-0001/report.pdf", headers=auth["read"]))
+    assert pages >= 2
+    assert text.index("Axis A of DSH-0001") < text.index("Axis C of DSH-0001")
+    assert "No readings yet." in text  # axis A has none
+    assert "No positioning run recorded." in text and "No open jobs." in text
+    assert "site Augsburg" in text and "machine MC-7" in text
+
+
+def test_markup_in_notes_is_printed_as_text(client, auth, head):
+    client.post(
+        f"{AXIS}/adjustments",
+        json={
+            "performed_at": datetime.now(UTC).isoformat(),
+            "shim_change_mm": -0.01,
+            "note": "<b>bold</b> & <font size=40>big</font>",
+        },
+        headers=auth["maintain"],
+    )
+    _, text = pdf_text(client.get(f"{AXIS}/report.pdf", headers=auth["read"]))
+    assert "<b>bold</b> & <font size=40>big</font>" in text.replace("\n", " ")
+
+
+def test_report_errors(client, auth, head):
+    assert client.get(f"{AXIS}/report.pdf").status_code == 401
+    assert client.get("/api/v1/heads/NOPE/report.pdf", headers=auth["read"]).status_code == 404
+    missing_axis = client.get("/api/v1/heads/DSH-0001/axes/B/report.pdf", headers=auth["read"])
+    assert missing_axis.status_code == 404

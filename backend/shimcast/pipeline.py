@@ -20,7 +20,7 @@ from shimcast.alerts import lifecycle
 from shimcast.core.estimation import FilterParams
 from shimcast.estimates import service as estimates
 from shimcast.estimates.evidence import AxisEvidence
-from shimcast.estimates.models import AxisEstimate
+from shimcast.estimates.summary import EstimateSummary
 from shimcast.fleet import service as fleet
 from shimcast.fleet.models import Axis
 from shimcast.fleet.schemas import DriveIn
@@ -31,10 +31,10 @@ from shimcast.measurements.schemas import AdjustmentIn, BacklashIn
 
 
 def _judge(
-    session: Session, axis: Axis, estimate: AxisEstimate, *, with_friction: bool | None = None
+    session: Session, axis: Axis, summary: EstimateSummary, *, with_friction: bool | None = None
 ) -> None:
     evidence = AxisEvidence(session, axis)
-    lifecycle.judge(session, axis, estimate, evidence, with_friction=with_friction)
+    lifecycle.judge(session, axis, summary, evidence, with_friction=with_friction)
 
 
 def ingest_backlash(
@@ -52,7 +52,7 @@ def ingest_backlash(
 
 def judge_current(session: Session, axis: Axis) -> None:
     """Judge an axis on its daily friction features after current was stored; no commit."""
-    _judge(session, axis, estimates.estimate_row(session, axis), with_friction=True)
+    _judge(session, axis, estimates.current_summary(session, axis), with_friction=True)
 
 
 def add_backlash(

@@ -7,13 +7,17 @@ import pytest
 from shimcast.alerts import rules
 from shimcast.alerts.delivery import retry_delay_s
 from shimcast.config import Settings
+from shimcast.estimates.summary import SUMMARY_FIELDS, EstimateSummary
 
 NOW = datetime(2026, 3, 1, 8, 0, tzinfo=UTC)
 T = rules.Thresholds()
 
 
 def facts(**values) -> rules.AxisFacts:
-    return rules.AxisFacts(label="DSH-0001 A", limit_deg=0.005, **values)
+    summary = {name: values.pop(name) for name in SUMMARY_FIELDS if name in values}
+    return rules.AxisFacts(
+        label="DSH-0001 A", limit_deg=0.005, summary=EstimateSummary(**summary), **values
+    )
 
 
 def test_limit_is_strictly_above():

@@ -2,7 +2,7 @@
 (axis, rule) — fire, update in place, resolve — writing the outbox rows of every change.
 
 Runs inside the estimate's transaction, after the estimate stage locked the axis's estimate row.
-It reads the summary the estimate stage produced, the open alerts, and asks the stage's
+It reads the ``EstimateSummary`` the estimate stage produced, the open alerts, and asks the stage's
 ``AxisEvidence`` only for what a rule needs (last adjustment, cadence, friction rise).
 """
 
@@ -20,6 +20,7 @@ from shimcast.core import estimation
 from shimcast.core.units import SECONDS_PER_DAY
 from shimcast.database import utcnow
 from shimcast.estimates.models import AxisEstimate
+from shimcast.estimates.summary import EstimateSummary
 from shimcast.fleet.models import Axis
 
 
@@ -75,7 +76,7 @@ def _friction_facts(rise: estimation.FrictionRise | None) -> rules.FrictionRiseF
 def judge(
     session: Session,
     axis: Axis,
-    estimate: AxisEstimate | None,
+    summary: EstimateSummary,
     evidence: Evidence,
     *,
     with_friction: bool | None = None,
@@ -90,28 +91,20 @@ def judge(
     settings = settings_of(session)
     head = axis.head
     open_alerts = _open_alerts(session, axis.id)
-    facts = rules.AxisFacts(label=f"{head.serial} {axis.name}", limit_deg=axis.backlash_limit_deg)
-    if estimate is not None:
-        facts.backlash_deg = estimate.backlash_deg
-        facts.backlash_sigma_deg = estimate.backlash_sigma_deg
-        facts.due_p10, facts.due_p50, facts.due_p90 = (
-            estimate.due_p10,
-            estimate.due_p50,
-            estimate.due_p90,
-        )
-        facts.last_step_at = estimate.last_step_at
-        facts.last_measured_at = estimate.last_measured_at
+    facts = rules.AxisFacts(
+        label=f"{head.serial} {axis.name}", limit_deg=axis.backlash_limit_deg, summary=summary
+    )
     if with_friction is None:
         with_friction = "over_preload" in open_alerts
-    if facts.last_step_at is not None or with_friction:
+    if summary.last_step_at is not None or with_friction:
         facts.last_adjustment_at = evidence.last_adjustment_at
     if with_friction:
         facts.friction_evaluated = True
         facts.friction_rise = _friction_facts(
             evidence.friction_rise(settings.alerts_friction_window_days)
         )
-    if facts.last_measured_at is not None:
-        age_days = (now - facts.last_measured_at).total_seconds() / SECONDS_PER_DAY
+    if summary.last_measured_at is not None:
+        age_days = (now - summary.last_measured_at).total_seconds() / SECONDS_PER_DAY
         if age_days > settings.alerts_stale_min_days:
             facts.median_interval_days = evidence.median_interval_days
             facts.cadence_known = True

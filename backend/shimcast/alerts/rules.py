@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from datetime import datetime, timedelta
 
 from shimcast.core.units import SECONDS_PER_DAY
+from shimcast.estimates.summary import EstimateSummary
 
 RULE_SEVERITY = {
     "limit_exceeded": "critical",
@@ -46,16 +47,12 @@ class FrictionRiseFacts:
 
 @dataclass
 class AxisFacts:
+    """The estimate summary of an axis and what the rules looked up beside it."""
+
     label: str  # "DSH-0001 A", for summaries
     limit_deg: float
-    backlash_deg: float | None = None
-    backlash_sigma_deg: float | None = None
-    due_p10: datetime | None = None
-    due_p50: datetime | None = None
-    due_p90: datetime | None = None
-    last_step_at: datetime | None = None
+    summary: EstimateSummary = field(default_factory=EstimateSummary)
     last_adjustment_at: datetime | None = None
-    last_measured_at: datetime | None = None
     median_interval_days: float | None = None
     cadence_known: bool = False  # median_interval_days was looked up (None = too few readings)
     friction_evaluated: bool = False
@@ -80,17 +77,17 @@ def _days(delta: timedelta) -> float:
 
 def limit_exceeded(facts: AxisFacts) -> Finding:
     """Active when the estimated backlash β̂ > β_limit."""
-    if facts.backlash_deg is None:
+    if facts.summary.backlash_deg is None:
         return Finding(False, reason="no estimate")
-    if facts.backlash_deg <= facts.limit_deg:
-        return Finding(False, reason=f"backlash {facts.backlash_deg:.5f}° within the limit")
+    if facts.summary.backlash_deg <= facts.limit_deg:
+        return Finding(False, reason=f"backlash {facts.summary.backlash_deg:.5f}° within the limit")
     return Finding(
         True,
-        f"{facts.label}: estimated backlash {facts.backlash_deg:.5f}° is above the "
+        f"{facts.label}: estimated backlash {facts.summary.backlash_deg:.5f}° is above the "
         f"{facts.limit_deg:.5f}° limit",
         {
-            "backlash_deg": facts.backlash_deg,
-            "backlash_sigma_deg": facts.backlash_sigma_deg,
+            "backlash_deg": facts.summary.backlash_deg,
+            "backlash_sigma_deg": facts.summary.backlash_sigma_deg,
             "limit_deg": facts.limit_deg,
         },
     )
@@ -98,19 +95,19 @@ def limit_exceeded(facts: AxisFacts) -> Finding:
 
 def adjustment_due(facts: AxisFacts, lead_days: float, now: datetime) -> Finding:
     """Active when the P50 due date t50 ≤ now + lead."""
-    if facts.due_p50 is None:
+    if facts.summary.due_p50 is None:
         return Finding(False, reason="no due date")
-    days_left = _days(facts.due_p50 - now)
+    days_left = _days(facts.summary.due_p50 - now)
     if days_left > lead_days:
         return Finding(False, reason=f"P50 due date {days_left:.1f} days away")
     return Finding(
         True,
         f"{facts.label}: adjustment due in {max(days_left, 0.0):.1f} days (P50 "
-        f"{facts.due_p50:%Y-%m-%d})",
+        f"{facts.summary.due_p50:%Y-%m-%d})",
         {
-            "due_p10": _iso(facts.due_p10),
-            "due_p50": _iso(facts.due_p50),
-            "due_p90": _iso(facts.due_p90),
+            "due_p10": _iso(facts.summary.due_p10),
+            "due_p50": _iso(facts.summary.due_p50),
+            "due_p90": _iso(facts.summary.due_p90),
             "lead_days": lead_days,
         },
     )
@@ -118,9 +115,9 @@ def adjustment_due(facts: AxisFacts, lead_days: float, now: datetime) -> Finding
 
 def adjustment_planned(facts: AxisFacts, planned_days: float, now: datetime) -> Finding:
     """Active when the P10 due date t10 ≤ now + planning window."""
-    if facts.due_p10 is None:
+    if facts.summary.due_p10 is None:
         return Finding(False, reason="no due date")
-    days_left = _days(facts.due_p10 - now)
+    days_left = _days(facts.summary.due_p10 - now)
     if days_left > planned_days:
         return Finding(False, reason=f"P10 due date {days_left:.1f} days away")
     return Finding(
@@ -128,8 +125,8 @@ def adjustment_planned(facts: AxisFacts, planned_days: float, now: datetime) -> 
         f"{facts.label}: plan an adjustment; 10 % chance it is due within "
         f"{max(days_left, 0.0):.1f} days",
         {
-            "due_p10": _iso(facts.due_p10),
-            "due_p50": _iso(facts.due_p50),
+            "due_p10": _iso(facts.summary.due_p10),
+            "due_p50": _iso(facts.summary.due_p50),
             "window_days": planned_days,
         },
     )
@@ -140,7 +137,7 @@ def abnormal_jump(facts: AxisFacts, resolve_days: float, now: datetime) -> Findi
 
     Both bounds only move forward, so a step that stopped being active never fires again.
     """
-    step = facts.last_step_at
+    step = facts.summary.last_step_at
     if step is None:
         return Finding(False, reason="no step")
     if facts.last_adjustment_at is not None and facts.last_adjustment_at >= step:
@@ -190,9 +187,9 @@ def stale_allowed_days(median_interval_days: float | None, factor: float, min_da
 
 
 def stale_data(facts: AxisFacts, thresholds: Thresholds, now: datetime) -> Finding:
-    if facts.last_measured_at is None:
+    if facts.summary.last_measured_at is None:
         return Finding(False, reason="never measured")
-    age_days = _days(now - facts.last_measured_at)
+    age_days = _days(now - facts.summary.last_measured_at)
     allowed = stale_allowed_days(
         facts.median_interval_days, thresholds.stale_cadence_factor, thresholds.stale_min_days
     )
@@ -203,7 +200,7 @@ def stale_data(facts: AxisFacts, thresholds: Thresholds, now: datetime) -> Findi
         f"{facts.label}: no backlash reading for {age_days:.0f} days (expected within "
         f"{allowed:.0f})",
         {
-            "last_measured_at": _iso(facts.last_measured_at),
+            "last_measured_at": _iso(facts.summary.last_measured_at),
             "age_days": round(age_days, 2),
             "allowed_days": allowed,
             "median_interval_days": facts.median_interval_days,
@@ -219,9 +216,9 @@ def evaluate(facts: AxisFacts, thresholds: Thresholds, now: datetime) -> dict[st
         "adjustment_planned": adjustment_planned(facts, thresholds.planned_lead_days, now),
         "abnormal_jump": abnormal_jump(facts, thresholds.jump_resolve_days, now),
     }
-    if facts.cadence_known or facts.last_measured_at is None:
+    if facts.cadence_known or facts.summary.last_measured_at is None:
         findings["stale_data"] = stale_data(facts, thresholds, now)
-    elif _days(now - facts.last_measured_at) <= thresholds.stale_min_days:
+    elif _days(now - facts.summary.last_measured_at) <= thresholds.stale_min_days:
         # Fresher than the minimum: false whatever the cadence, no need to look it up.
         findings["stale_data"] = Finding(False, reason="recent reading")
     if facts.friction_evaluated:

@@ -8,6 +8,7 @@ the summary for the next stage; only ``fit_fleet_params`` commits (the new noise
 """
 
 from collections.abc import Sequence
+from datetime import datetime
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -25,6 +26,7 @@ from shimcast.estimates.adapters import (
     to_reading,
 )
 from shimcast.estimates.models import AxisEstimate, FilterTuning
+from shimcast.estimates.summary import SUMMARY_FIELDS, EstimateSummary, summary_of
 from shimcast.fleet.models import Axis
 from shimcast.measurements.models import BacklashMeasurement, ShimAdjustment
 from shimcast.observability import metrics
@@ -44,40 +46,60 @@ def estimate_row(session: Session, axis: Axis) -> AxisEstimate:
     return row
 
 
+def summarise(
+    state: estimation.AxisFilterState | None,
+    forecast: estimation.Forecast | None,
+    now: datetime,
+    last_measured_at: datetime | None,
+) -> EstimateSummary:
+    """The summary of a filter state and its forecast at ``now``."""
+    n_readings = state.n_readings if state is not None else 0
+    common = {
+        "status": estimation.axis_status(forecast, n_readings, to_day(now)),
+        "n_readings": n_readings,
+        "last_step_at": from_day(state.last_step_day) if state is not None else None,
+        "last_measured_at": last_measured_at,
+    }
+    if forecast is None:
+        return EstimateSummary(**common, due_reason="insufficient_data")
+    return EstimateSummary(
+        **common,
+        backlash_deg=forecast.backlash_deg,
+        backlash_sigma_deg=forecast.backlash_sigma_deg,
+        growth_deg_per_day=forecast.growth_deg_per_day,
+        growth_sigma_deg_per_day=forecast.growth_sigma_deg_per_day,
+        thermal_deg_per_k=forecast.thermal_deg_per_k,
+        due_p10=from_day(forecast.due_p10_day),
+        due_p50=from_day(forecast.due_p50_day),
+        due_p90=from_day(forecast.due_p90_day),
+        due_reason=forecast.due_reason,
+    )
+
+
+def current_summary(session: Session, axis: Axis) -> EstimateSummary:
+    """The stored summary as it is, with the axis's row locked (nothing re-derived)."""
+    return summary_of(estimate_row(session, axis))
+
+
 def _write_summary(
     row: AxisEstimate,
     axis: Axis,
     state: estimation.AxisFilterState | None,
     params: estimation.FilterParams,
-) -> AxisEstimate:
+) -> EstimateSummary:
+    """Store the state and its summary on the row; the summary goes on to the judge."""
     now = utcnow()
-    forecast = forecast_for(axis, state, params, now)
+    summary = summarise(state, forecast_for(axis, state, params, now), now, row.last_measured_at)
     row.filter_state = state.to_dict() if state is not None else None
-    row.n_readings = state.n_readings if state is not None else 0
     row.as_of = now
-    row.status = estimation.axis_status(forecast, row.n_readings, to_day(now))
-    row.last_step_at = from_day(state.last_step_day) if state is not None else None
-    if forecast is None:
-        row.backlash_deg = row.backlash_sigma_deg = None
-        row.growth_deg_per_day = row.growth_sigma_deg_per_day = row.thermal_deg_per_k = None
-        row.due_p10 = row.due_p50 = row.due_p90 = None
-        row.due_reason = "insufficient_data"
-        return row
-    row.backlash_deg = forecast.backlash_deg
-    row.backlash_sigma_deg = forecast.backlash_sigma_deg
-    row.growth_deg_per_day = forecast.growth_deg_per_day
-    row.growth_sigma_deg_per_day = forecast.growth_sigma_deg_per_day
-    row.thermal_deg_per_k = forecast.thermal_deg_per_k
-    row.due_p10 = from_day(forecast.due_p10_day)
-    row.due_p50 = from_day(forecast.due_p50_day)
-    row.due_p90 = from_day(forecast.due_p90_day)
-    row.due_reason = forecast.due_reason
-    return row
+    for name in SUMMARY_FIELDS:
+        setattr(row, name, getattr(summary, name))
+    return summary
 
 
 def rerun_axis(
     session: Session, axis: Axis, params: estimation.FilterParams | None = None
-) -> AxisEstimate:
+) -> EstimateSummary:
     """Replay the axis from its first reading and refresh its stored summary."""
     params = params or current_params(session)
     row = estimate_row(session, axis)  # lock first: no reading may commit between read and write
@@ -93,17 +115,17 @@ def rerun_axis(
 
 def ingest_readings(
     session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]
-) -> AxisEstimate:
+) -> EstimateSummary:
     """Step the filter through newly stored readings (a back-dated one re-runs the axis)."""
     if not rows:
-        return estimate_row(session, axis)
+        return current_summary(session, axis)
     with metrics.FILTER_UPDATE_SECONDS.time():
         return _ingest_readings(session, axis, rows)
 
 
 def _ingest_readings(
     session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]
-) -> AxisEstimate:
+) -> EstimateSummary:
     estimate = estimate_row(session, axis)
     params = current_params(session)
     state = stored_state(estimate)
@@ -118,7 +140,7 @@ def _ingest_readings(
     return _write_summary(estimate, axis, state, params)
 
 
-def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> AxisEstimate:
+def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> EstimateSummary:
     params = current_params(session)
     estimate = estimate_row(session, axis)
     state = stored_state(estimate)
@@ -129,7 +151,7 @@ def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> Axis
     return _write_summary(estimate, axis, state, params)
 
 
-def refresh_axis(session: Session, axis: Axis) -> AxisEstimate:
+def refresh_axis(session: Session, axis: Axis) -> EstimateSummary:
     """Re-derive the summary at the present time from the stored state (no replay)."""
     row = estimate_row(session, axis)
     return _write_summary(row, axis, stored_state(row), current_params(session))

@@ -12,8 +12,11 @@ from shimcast.config import Settings
 from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, geometry_errors
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.estimates.models import AxisEstimate
+from shimcast.estimates.summary import SUMMARY_FIELDS, EstimateSummary, summary_of
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
+
+SUMMARY = frozenset(SUMMARY_FIELDS)
 
 # Worst first; a head's status is its worst axis's. An axis nobody has measured yet is less
 # urgent than one planned for adjustment, but more than one known to be fine.
@@ -152,36 +155,42 @@ def is_stale(last_measured_at: datetime | None, now: datetime, interval_days: fl
 
 
 def axis_summary(
-    axis: Axis, estimate: AxisEstimate | None, open_alerts: int, settings: Settings
+    name: str,
+    limit_deg: float,
+    summary: EstimateSummary,
+    open_alerts: int,
+    stale_after_days: float,
+    wheel_pitch_radius_mm: float,
+    now: datetime,
 ) -> AxisSummary:
-    last = estimate.last_measured_at if estimate else None
+    """An axis's line in the fleet and head views: its estimate summary and what is beside it."""
+    shown = {name: getattr(summary, name) for name in AxisSummary.model_fields if name in SUMMARY}
     return AxisSummary(
-        name=axis.name,
-        status=estimate.status if estimate else "unknown",
-        backlash_deg=estimate.backlash_deg if estimate else None,
-        backlash_sigma_deg=estimate.backlash_sigma_deg if estimate else None,
-        limit_deg=axis.backlash_limit_deg,
-        growth_deg_per_day=estimate.growth_deg_per_day if estimate else None,
-        due_p10=estimate.due_p10 if estimate else None,
-        due_p50=estimate.due_p50 if estimate else None,
-        due_p90=estimate.due_p90 if estimate else None,
-        due_reason=estimate.due_reason if estimate else None,
+        **shown,
+        name=name,
+        limit_deg=limit_deg,
         open_alerts=open_alerts,
-        last_measured_at=last,
-        stale=is_stale(last, datetime.now(UTC), settings.stale_after_days_for(axis.head.site)),
-        wheel_pitch_radius_mm=drive_of(axis).effective_wheel_pitch_radius_mm,
+        stale=is_stale(summary.last_measured_at, now, stale_after_days),
+        wheel_pitch_radius_mm=wheel_pitch_radius_mm,
     )
 
 
 def axis_view(session: Session, axis: Axis, settings: Settings) -> dict:
     """One axis: its summary, serial, reading count and drive."""
-    estimate = session.get(AxisEstimate, axis.id)
-    open_alerts = open_alert_counts(session, [axis.id]).get(axis.id, 0)
-    summary = axis_summary(axis, estimate, open_alerts, settings)
+    summary = summary_of(session.get(AxisEstimate, axis.id))
+    line = axis_summary(
+        axis.name,
+        axis.backlash_limit_deg,
+        summary,
+        open_alert_counts(session, [axis.id]).get(axis.id, 0),
+        settings.stale_after_days_for(axis.head.site),
+        drive_of(axis).effective_wheel_pitch_radius_mm,
+        datetime.now(UTC),
+    )
     return {
-        **summary.model_dump(),
+        **line.model_dump(),
         "serial": axis.head.serial,
-        "n_readings": estimate.n_readings if estimate else 0,
+        "n_readings": summary.n_readings,
         "drive": drive_out(axis),
     }
 
@@ -221,22 +230,14 @@ def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
             Head.name,
             Head.machine,
             Head.site,
-            Axis.name,
+            Axis.name.label("axis"),
             Axis.backlash_limit_deg,
-            e.status,
-            e.backlash_deg,
-            e.backlash_sigma_deg,
-            e.growth_deg_per_day,
-            e.due_p10,
-            e.due_p50,
-            e.due_p90,
-            e.due_reason,
-            e.last_measured_at,
-            func.coalesce(alerts.c.n, 0),
             Axis.wheel_pitch_radius_mm,
             Axis.lead_mm,
             Axis.worm_starts,
             Axis.wheel_teeth,
+            func.coalesce(alerts.c.n, 0).label("open_alerts"),
+            *(getattr(e, name) for name in SUMMARY_FIELDS),
         )
         .where(Head.id.in_(head_ids))
         .outerjoin(Axis, Axis.head_id == Head.id)
@@ -247,32 +248,31 @@ def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
     heads: list[dict] = []
     now = datetime.now(UTC)
     for row in rows:
-        if not heads or heads[-1]["serial"] != row[0]:
+        if not heads or heads[-1]["serial"] != row.serial:
             heads.append(
-                {"serial": row[0], "name": row[1], "machine": row[2], "site": row[3], "axes": []}
+                {
+                    "serial": row.serial,
+                    "name": row.name,
+                    "machine": row.machine,
+                    "site": row.site,
+                    "axes": [],
+                }
             )
-        if row[4] is None:
+        if row.axis is None:
             continue
-        heads[-1]["axes"].append(
-            {
-                "name": row[4],
-                "limit_deg": row[5],
-                "status": row[6] or "unknown",
-                "backlash_deg": row[7],
-                "backlash_sigma_deg": row[8],
-                "growth_deg_per_day": row[9],
-                "due_p10": row[10],
-                "due_p50": row[11],
-                "due_p90": row[12],
-                "due_reason": row[13],
-                "last_measured_at": row[14],
-                "open_alerts": row[15],
-                "stale": is_stale(row[14], now, settings.stale_after_days_for(row[3])),
-                "wheel_pitch_radius_mm": row[16]
-                if row[16] is not None
-                else default_wheel_pitch_radius_mm(row[17], row[18], row[19]),
-            }
+        r_p_mm = row.wheel_pitch_radius_mm
+        if r_p_mm is None:
+            r_p_mm = default_wheel_pitch_radius_mm(row.lead_mm, row.worm_starts, row.wheel_teeth)
+        line = axis_summary(
+            row.axis,
+            row.backlash_limit_deg,
+            summary_of(row),
+            row.open_alerts,
+            settings.stale_after_days_for(row.site),
+            r_p_mm,
+            now,
         )
+        heads[-1]["axes"].append(line.model_dump())
     for head in heads:
         head["status"] = worst_status(axis["status"] for axis in head["axes"])
         head["stale"] = any(axis["stale"] for axis in head["axes"])

@@ -54,6 +54,60 @@ def peak_rss_mib(pid: int) -> float:
     raise RuntimeError(f"no VmHWM for {pid}")
 
 
+def clone_fleet(url: str, copies: int) -> list[str]:
+    """Repeat the generated fleet ``copies - 1`` more times in SQL: heads ``BH<c>-nnnnn`` with the
+    same axes, readings, adjustments and estimate rows (filter state and summary) as head
+    ``BH-nnnnn``. Open alerts are not copied: the campaign fires them on the copies, which is
+    more work than an up-to-date fleet would need. Returns the serials of all heads."""
+    from shimcast.models import metadata
+
+    def columns(table: str, skip: tuple[str, ...]) -> str:
+        return ", ".join(c.name for c in metadata.tables[table].columns if c.name not in skip)
+
+    head_cols = columns("heads", ("id", "serial"))
+    axis_cols = columns("axes", ("id", "head_id"))
+    a_axis_cols = ", ".join(f"a.{c.strip()}" for c in axis_cols.split(","))
+    reading_cols = columns("backlash_measurements", ("id", "axis_id"))
+    adjustment_cols = columns("shim_adjustments", ("id", "axis_id"))
+    estimate_cols = columns("axis_estimates", ("axis_id",))
+    engine = create_engine(url)
+    for copy in range(2, copies + 1):
+        prefix = f"BH{copy}"
+        with engine.begin() as connection:
+            run = connection.exec_driver_sql
+            run(
+                f"INSERT INTO heads (serial, {head_cols}) SELECT '{prefix}' || substr(serial, 3), "
+                f"{head_cols} FROM heads WHERE serial LIKE 'BH-%%'"
+            )
+            run(
+                f"INSERT INTO axes (head_id, {axis_cols}) SELECT nh.id, {a_axis_cols} "
+                f"FROM axes a JOIN heads h ON h.id = a.head_id AND h.serial LIKE 'BH-%%' "
+                f"JOIN heads nh ON nh.serial = '{prefix}' || substr(h.serial, 3)"
+            )
+            run("DROP TABLE IF EXISTS axis_map")
+            run(
+                "CREATE TEMP TABLE axis_map AS SELECT a.id AS old_id, na.id AS new_id FROM axes a "
+                "JOIN heads h ON h.id = a.head_id AND h.serial LIKE 'BH-%%' "
+                f"JOIN heads nh ON nh.serial = '{prefix}' || substr(h.serial, 3) "
+                "JOIN axes na ON na.head_id = nh.id AND na.name = a.name"
+            )
+            for table, cols in (
+                ("backlash_measurements", reading_cols),
+                ("shim_adjustments", adjustment_cols),
+                ("axis_estimates", estimate_cols),
+            ):
+                run(
+                    f"INSERT INTO {table} (axis_id, {cols}) SELECT m.new_id, {cols} "
+                    f"FROM {table} t JOIN axis_map m ON m.old_id = t.axis_id"
+                )
+    with engine.connect().execution_options(isolation_level="AUTOCOMMIT") as connection:
+        connection.exec_driver_sql("ANALYZE")
+        serials = connection.exec_driver_sql("SELECT serial FROM heads ORDER BY id").scalars()
+        serials = list(serials)
+    engine.dispose()
+    return serials
+
+
 def list_p50_ms(big_url: str, small_url: str, runs: int) -> tuple[float, float]:
     """Alternate the two fleets' ``GET /api/v1/heads?limit=200``; median wall ms of each."""
     times: dict[str, list[float]] = {"big": [], "small": []}
@@ -77,6 +131,7 @@ def campaign(base_urls: list[str], serials: list[str], key: str, clients: int, w
     local = threading.local()
     failures: list[str] = []
     latencies: list[float] = []
+    retries: list[str] = []
 
     def post(index_job):
         index, (serial, axis) = index_job
@@ -95,7 +150,17 @@ def campaign(base_urls: list[str], serials: list[str], key: str, clients: int, w
             ]
         }
         started = time.perf_counter()
-        response = local.http.post(f"{base}/api/v1/heads/{serial}/axes/{axis}/backlash", json=body)
+        url = f"{base}/api/v1/heads/{serial}/axes/{axis}/backlash"
+        for attempt in range(3):
+            try:
+                response = local.http.post(url, json=body)
+                break
+            except httpx.TransportError:
+                # A keep-alive connection the server closed meanwhile: the reading carries an
+                # idempotency key, so sending it again cannot store it twice.
+                retries.append(serial)
+                if attempt == 2:
+                    raise
         latencies.append(time.perf_counter() - started)
         if response.status_code != 201:
             failures.append(f"{serial}/{axis}: {response.status_code} {response.text[:200]}")
@@ -104,6 +169,8 @@ def campaign(base_urls: list[str], serials: list[str], key: str, clients: int, w
     with ThreadPoolExecutor(clients) as pool:
         list(pool.map(post, enumerate(jobs)))
     elapsed_s = time.perf_counter() - started
+    if retries:
+        failures.append(f"({len(retries)} requests resent after a closed connection)")
     return elapsed_s, failures, latencies
 
 
@@ -122,6 +189,16 @@ def fleet_page_ms(url: str, runs: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--heads", type=int, default=10_000)
+    parser.add_argument(
+        "--distinct-heads",
+        type=int,
+        default=None,
+        help="simulate and estimate this many heads, then copy them in SQL up to --heads "
+        "(the filter's replay of every axis is the slow part of seeding)",
+    )
+    parser.add_argument(
+        "--campaign-axes", type=int, default=None, help="post to this many axes (default all)"
+    )
     parser.add_argument("--small-heads", type=int, default=50)
     parser.add_argument("--replicas", type=int, default=2)
     parser.add_argument("--clients", type=int, default=8)
@@ -139,9 +216,13 @@ def main() -> None:
         small = stack.enter_context(fresh_database("scale_small"))
         timings: dict = {}
         clock = time.perf_counter()
+        distinct = args.distinct_heads or args.heads
         serials = generate_fleet(
-            big, n_heads=args.heads, years=1.0, end=history_end, timings=timings, verbose=True
+            big, n_heads=distinct, years=1.0, end=history_end, timings=timings, verbose=True
         )
+        if distinct < args.heads:
+            assert args.heads % distinct == 0, "--heads must be a multiple of --distinct-heads"
+            serials = clone_fleet(big, args.heads // distinct)
         print(f"seeded {args.heads} heads in {time.perf_counter() - clock:.0f} s; {load()}")
         generate_fleet(small, n_heads=args.small_heads, years=1.0, end=history_end, verbose=False)
         key = create_key(big, "ingest")
@@ -160,9 +241,15 @@ def main() -> None:
             flush=True,
         )
 
-        elapsed_s, failures, latencies = campaign(big_urls, serials, key, args.clients, now)
-        figures["campaign_s"] = elapsed_s
-        n = 2 * len(serials)
+        posted = serials
+        if args.campaign_axes is not None:
+            posted = serials[: args.campaign_axes // 2]
+        elapsed_s, failures, latencies = campaign(big_urls, posted, key, args.clients, now)
+        n = 2 * len(posted)
+        if n == 2 * len(serials):
+            figures["campaign_s"] = elapsed_s
+        else:
+            print(f"(partial campaign: {n} of {2 * len(serials)} axes; no campaign_s verdict)")
         engine = create_engine(big)
         with engine.connect() as connection:
             current = connection.scalar(

@@ -217,11 +217,13 @@ def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
     ``head_ids`` is a subquery of head ids, so the cost follows the number of heads, not the
     length of their history; the filter state JSON is never read here.
     """
-    alerts = (
-        select(Alert.axis_id, func.count().label("n"))
-        .where(Alert.status.in_(OPEN_STATUSES))
-        .group_by(Alert.axis_id)
-        .subquery()
+    # Counted per axis of the page (index on alerts.axis_id), not grouped over the whole fleet's
+    # open alerts: the page costs the same on 50 heads as on 10,000 (bench/scale.py).
+    open_alerts = (
+        select(func.count())
+        .where(Alert.axis_id == Axis.id, Alert.status.in_(OPEN_STATUSES))
+        .correlate(Axis)
+        .scalar_subquery()
     )
     e = AxisEstimate
     rows = session.execute(
@@ -236,13 +238,12 @@ def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
             Axis.lead_mm,
             Axis.worm_starts,
             Axis.wheel_teeth,
-            func.coalesce(alerts.c.n, 0).label("open_alerts"),
+            open_alerts.label("open_alerts"),
             *(getattr(e, name) for name in SUMMARY_FIELDS),
         )
         .where(Head.id.in_(head_ids))
         .outerjoin(Axis, Axis.head_id == Head.id)
         .outerjoin(e, e.axis_id == Axis.id)
-        .outerjoin(alerts, alerts.c.axis_id == Axis.id)
         .order_by(Head.serial, Axis.name)
     ).all()
     heads: list[dict] = []

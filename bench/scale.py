@@ -108,17 +108,17 @@ def clone_fleet(url: str, copies: int) -> list[str]:
     return serials
 
 
-def list_p50_ms(big_url: str, small_url: str, runs: int) -> tuple[float, float]:
-    """Alternate the two fleets' ``GET /api/v1/heads?limit=200``; median wall ms of each."""
+def list_p50_ms(big_url: str, small_url: str, runs: int, limit: int = 200) -> tuple[float, float]:
+    """Alternate the two fleets' ``GET /api/v1/heads?limit=…``; median wall ms of each."""
     times: dict[str, list[float]] = {"big": [], "small": []}
     with httpx.Client(timeout=60) as http:
         for i in range(runs + 3):
             for name, base in (("big", big_url), ("small", small_url)):
                 started = time.perf_counter()
-                response = http.get(f"{base}/api/v1/heads", params={"limit": 200})
+                response = http.get(f"{base}/api/v1/heads", params={"limit": limit})
                 elapsed_ms = (time.perf_counter() - started) * 1000.0
                 response.raise_for_status()
-                assert len(response.json()["items"]) == min(200, response.json()["total"])
+                assert len(response.json()["items"]) == min(limit, response.json()["total"])
                 if i >= 3:
                     times[name].append(elapsed_ms)
     return statistics.median(times["big"]), statistics.median(times["small"])
@@ -242,9 +242,21 @@ def main() -> None:
         )
 
         posted = serials
-        if args.campaign_axes is not None:
+        if args.campaign_axes == 0:
+            posted = []
+        elif args.campaign_axes is not None:
             posted = serials[: args.campaign_axes // 2]
-        elapsed_s, failures, latencies = campaign(big_urls, posted, key, args.clients, now)
+        # The same page size on both fleets: what the fleet's size alone costs a page.
+        big50, small50 = list_p50_ms(big_urls[0], small_url, args.list_runs, limit=args.small_heads)
+        print(
+            f"GET /api/v1/heads?limit={args.small_heads} p50: {big50:.1f} ms vs {small50:.1f} ms: "
+            f"ratio {big50 / small50:.2f} (equal pages); {load()}",
+            flush=True,
+        )
+
+        elapsed_s, failures, latencies = (
+            campaign(big_urls, posted, key, args.clients, now) if posted else (0.0, [], [0.0])
+        )
         n = 2 * len(posted)
         if n == 2 * len(serials):
             figures["campaign_s"] = elapsed_s
@@ -256,15 +268,16 @@ def main() -> None:
                 select(func.count()).where(AxisEstimate.last_measured_at >= now)
             )
         engine.dispose()
-        latencies.sort()
-        print(
-            f"campaign: {n} readings by {args.clients} clients over {args.replicas} replica(s) in "
-            f"{elapsed_s:.1f} s ({n / elapsed_s:.0f} readings/s; request p50 "
-            f"{latencies[len(latencies) // 2] * 1000:.0f} ms, p95 "
-            f"{latencies[int(len(latencies) * 0.95)] * 1000:.0f} ms); {len(failures)} failed; "
-            f"{current} summaries current; {load()}",
-            flush=True,
-        )
+        if posted:
+            latencies.sort()
+            print(
+                f"campaign: {n} readings by {args.clients} clients over {args.replicas} "
+                f"replica(s) in {elapsed_s:.1f} s ({n / elapsed_s:.0f} readings/s; request p50 "
+                f"{latencies[len(latencies) // 2] * 1000:.0f} ms, p95 "
+                f"{latencies[int(len(latencies) * 0.95)] * 1000:.0f} ms); {len(failures)} failed; "
+                f"{current} summaries current; {load()}",
+                flush=True,
+            )
         for failure in failures[:5]:
             print("  failed:", failure)
 

@@ -3,6 +3,7 @@
 from shimcast.alerts.models import (
     Alert,
     AlertEvent,
+    AlertSilence,
     WebhookAttempt,
     WebhookDelivery,
     WebhookSubscription,
@@ -26,6 +27,7 @@ metadata = Base.metadata
 __all__ = [
     "Alert",
     "AlertEvent",
+    "AlertSilence",
     "ApiKey",
     "Axis",
     "AxisEstimate",

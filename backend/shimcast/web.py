@@ -1,6 +1,7 @@
 """The static dashboard, served by the API process, with plotly.js from the Python package."""
 
 from pathlib import Path
+from urllib.parse import quote
 
 import fastapi_offline
 import plotly
@@ -23,6 +24,11 @@ DOCS_ASSETS = {
     "favicon.png": "image/png",
 }
 DEFAULT_FRONTEND_DIR = Path(__file__).resolve().parents[2] / "frontend"
+
+
+def dashboard_url(base_url: str, serial: str, axis: str) -> str:
+    """Absolute URL of an axis page: ``SHIMCAST_PUBLIC_BASE_URL`` + /heads/{serial}/axes/{axis}."""
+    return f"{base_url.rstrip('/')}/heads/{quote(serial)}/axes/{quote(axis)}"
 
 
 def frontend_dir() -> Path:

@@ -65,25 +65,25 @@ def deliveries(client, auth, webhook_id) -> list[dict]:
 def test_limit_fires_once_and_an_adjustment_resolves_it(client, auth, head):
     exceed_limit(client, auth["ingest"])
     open_rules = by_rule(alerts(client, auth["read"], status="firing"))
-    assert set(open_rules) >= {"limit_exceeded", "adjustment_due", "adjustment_planned"}
+    # One alert for the adjustment family: the limit passed inhibits "due" and "planned".
+    assert "limit_exceeded" in open_rules
+    assert "adjustment_due" not in open_rules and "adjustment_planned" not in open_rules
     limit = open_rules["limit_exceeded"][0]
     assert limit["severity"] == "critical" and limit["serial"] == "DSH-0001"
     assert limit["axis"] == "A" and limit["details"]["limit_deg"] == LIMIT_DEG
     assert limit["details"]["backlash_deg"] > LIMIT_DEG
-    assert open_rules["adjustment_due"][0]["severity"] == "major"
 
     # The condition stays true: the same alert is updated, never duplicated.
     post_readings(client, auth["ingest"], readings([1.32 * LIMIT_DEG] * 3, every_days=0.01))
     again = by_rule(alerts(client, auth["read"]))
-    assert len(again["limit_exceeded"]) == 1 and len(again["adjustment_due"]) == 1
+    assert len(again["limit_exceeded"]) == 1 and "adjustment_due" not in again
     assert again["limit_exceeded"][0]["id"] == limit["id"]
     assert again["limit_exceeded"][0]["details"]["backlash_deg"] > limit["details"]["backlash_deg"]
 
     adjust(client, auth["maintain"])
     after = by_rule(alerts(client, auth["read"]))
-    for rule in ("limit_exceeded", "adjustment_due"):
-        assert [a["status"] for a in after[rule]] == ["resolved"], rule
-        assert after[rule][0]["resolved_at"] is not None
+    assert [a["status"] for a in after["limit_exceeded"]] == ["resolved"]
+    assert after["limit_exceeded"][0]["resolved_at"] is not None
     assert alerts(client, auth["read"], status="firing") == []
     # History stays and single alerts are readable.
     one = client.get(f"/api/v1/alerts/{limit['id']}", headers=auth["read"])
@@ -93,17 +93,18 @@ def test_limit_fires_once_and_an_adjustment_resolves_it(client, auth, head):
 
 def test_list_filters_and_paging(client, auth, head):
     exceed_limit(client, auth["ingest"])
+    exceed_limit(client, auth["ingest"], axis="C")
     everything = client.get("/api/v1/alerts", headers=auth["read"]).json()
-    assert everything["total"] == len(everything["items"]) >= 3
+    assert everything["total"] == len(everything["items"]) >= 2
     critical = alerts(client, auth["read"], severity="critical")
-    assert [a["rule"] for a in critical] == ["limit_exceeded"]
-    assert alerts(client, auth["read"], axis="C") == []
+    assert [a["rule"] for a in critical] == ["limit_exceeded", "limit_exceeded"]
+    assert [a["axis"] for a in alerts(client, auth["read"], axis="C")] == ["C"]
     assert alerts(client, auth["read"], serial="NOPE") == []
     page = client.get("/api/v1/alerts", params={"limit": 1, "offset": 1}, headers=auth["read"])
     assert page.json()["total"] == everything["total"]
     assert page.json()["items"][0]["id"] == everything["items"][1]["id"]
     ids = [a["id"] for a in everything["items"]]
-    assert ids == sorted(ids, reverse=True)  # one evaluation: same start, newest id first
+    assert ids == sorted(ids, reverse=True)  # newest first
     assert (
         client.get("/api/v1/alerts", params={"status": "bogus"}, headers=auth["read"]).status_code
         == 422
@@ -333,7 +334,7 @@ def test_restart_delivers_what_the_stopped_service_left(db_url):
             hook = subscribe(client, {"admin": admin}, receiver.url)
             exceed_limit(client, admin)
             waiting = deliveries(client, {"admin": admin}, hook["id"])
-            assert len(waiting) >= 3 and {d["status"] for d in waiting} == {"pending"}
+            assert len(waiting) >= 1 and {d["status"] for d in waiting} == {"pending"}
             time.sleep(0.3)
             assert receiver.requests == []
         quiet.state.engine.dispose()
@@ -389,11 +390,11 @@ def test_sse_stream_yields_an_event_when_an_alert_fires(app, keys, auth):
             )
             assert response.status_code == 201
             seen = []
-            while len(seen) < 3:
+            while len(seen) < 1:
                 assert wait_for_line("event:") == "event: alert"
                 seen.append(json.loads(wait_for_line("data:")[len("data:") :].strip()))
         assert {m["type"] for m in seen} == {"alert.firing"}
-        assert {m["alert"]["rule"] for m in seen} >= {"limit_exceeded", "adjustment_due"}
+        assert {m["alert"]["rule"] for m in seen} == {"limit_exceeded"}  # one for the family
         assert all(m["alert"]["serial"] == "DSH-0001" for m in seen)
 
 
@@ -444,6 +445,7 @@ def test_postgres_workers_skip_rows_another_worker_holds(db_url):
         client.post("/api/v1/heads", json={"serial": "DSH-0001"}, headers=admin)
         subscribe(client, {"admin": admin}, "http://127.0.0.1:9/hook")
         exceed_limit(client, admin)
+        exceed_limit(client, admin, axis="C")  # two deliveries: one held, one to claim
         maker = app.state.sessionmaker
         with maker() as holder:
             held = holder.scalars(

@@ -138,7 +138,7 @@ def test_sse_on_b_sees_an_alert_written_on_a_within_a_second(cluster):
                     connected.set()
                 elif line.startswith("data:"):
                     arrivals.append((time.monotonic(), json.loads(line[5:])))
-                    if len(arrivals) == 3:
+                    if len(arrivals) == 1:
                         return
 
     thread = threading.Thread(target=listen, daemon=True)
@@ -148,7 +148,7 @@ def test_sse_on_b_sees_an_alert_written_on_a_within_a_second(cluster):
     acknowledged = time.monotonic()
     assert response.status_code == 201
     thread.join(10)
-    assert len(arrivals) == 3, arrivals
+    assert len(arrivals) == 1, arrivals  # one alert for the adjustment family
     assert {m["alert"]["serial"] for _, m in arrivals} == {"SSE-0001"}
     latency_s = max(t for t, _ in arrivals) - acknowledged
     assert latency_s < 1.0, f"B saw A's alert {latency_s:.3f} s after A acknowledged the write"
@@ -164,10 +164,10 @@ def test_two_replicas_send_each_webhook_once(cluster):
             timeout=10,
         )
         assert hook.status_code == 201, hook.text
-        for i in range(8):  # writes alternate between the replicas; each fires three alerts
+        for i in range(8):  # writes alternate between the replicas; each fires one alert
             replica = (a, b)[i % 2]
             assert post_exceeding(replica.url, auth, f"HOOK-{i:04d}").status_code == 201
-        expected = 8 * 3
+        expected = 8
         wait_until(lambda: len(receiver.accepted) >= expected, 30, what="every delivery")
         time.sleep(1.0)  # a duplicate would arrive within the workers' next poll
         assert len(receiver.accepted) == expected

@@ -14,8 +14,8 @@ from sqlalchemy.orm import Session
 
 from shimcast.alerts import rules
 from shimcast.alerts.models import OPEN_STATUSES, Alert
-from shimcast.alerts.outbox import emit, hub_of
-from shimcast.config import Settings, get_settings
+from shimcast.alerts.outbox import emit, settings_of
+from shimcast.config import Settings
 from shimcast.core import estimation
 from shimcast.core.units import SECONDS_PER_DAY
 from shimcast.database import utcnow
@@ -34,11 +34,6 @@ class Evidence(Protocol):
     def median_interval_days(self) -> float | None: ...
 
     def friction_rise(self, window_days: float) -> estimation.FrictionRise | None: ...
-
-
-def settings_of(session: Session) -> Settings:
-    hub = hub_of(session)
-    return hub.settings if hub is not None else get_settings()
 
 
 def thresholds_for(settings: Settings, site: str | None) -> rules.Thresholds:
@@ -119,8 +114,16 @@ def apply_findings(
     findings: dict[str, rules.Finding],
     now: datetime,
 ) -> None:
-    """Fire new conditions, update still-true ones in place, resolve cleared ones."""
+    """Fire new conditions, update still-true ones in place, resolve cleared ones.
+
+    The adjustment family (``rules.ADJUSTMENT_FAMILY``) is one condition of rising urgency, so
+    an axis has at most one open alert for it, named after its most urgent active rule; see
+    :func:`_apply_family`.
+    """
+    _apply_family(session, axis, open_alerts, findings, now)
     for rule, finding in findings.items():
+        if rule in rules.ADJUSTMENT_FAMILY:
+            continue
         alert = open_alerts.get(rule)
         if finding.active and alert is None:
             alert = Alert(
@@ -143,6 +146,69 @@ def apply_findings(
                 alert.updated_at = now
         elif alert is not None:
             _resolve(session, axis, alert, finding.reason, now)
+
+
+def _apply_family(
+    session: Session,
+    axis: Axis,
+    open_alerts: dict[str, Alert],
+    findings: dict[str, rules.Finding],
+    now: datetime,
+) -> None:
+    """One alert per axis for planned → due → limit exceeded, as Alertmanager's inhibition does.
+
+    The most urgent active rule names the alert. Rising urgency changes the open alert's rule
+    and severity in place and notifies again (``alert.firing`` with ``details.escalated_from``;
+    an acknowledged alert fires again); falling urgency (P50 moved out, say) lowers them in
+    place without a notification; no active rule resolves it.
+    """
+    active = [r for r in rules.ADJUSTMENT_FAMILY if r in findings and findings[r].active]
+    top = active[-1] if active else None  # the family is listed in rising urgency
+    family = sorted(
+        (open_alerts[r] for r in rules.ADJUSTMENT_FAMILY if r in open_alerts),
+        key=lambda a: (a.started_at, a.id),
+    )
+    alert, extra = (family[0], family[1:]) if family else (None, [])
+    for duplicate in extra:  # several from before the family was one alert: keep the oldest
+        _resolve(session, axis, duplicate, f"merged into alert {alert.id}", now)
+    if extra:
+        session.flush()  # the merged ones leave the open-alert unique index before a rename
+    if top is None:
+        if alert is not None:
+            reasons = [findings[r].reason for r in rules.ADJUSTMENT_FAMILY if r in findings]
+            _resolve(session, axis, alert, "; ".join(reasons), now)
+        return
+    finding = findings[top]
+    if alert is None:
+        alert = Alert(
+            axis_id=axis.id,
+            rule=top,
+            severity=rules.RULE_SEVERITY[top],
+            status="firing",
+            summary=finding.summary,
+            details=finding.details,
+            started_at=now,
+            updated_at=now,
+        )
+        session.add(alert)
+        session.flush()
+        emit(session, axis, alert, "alert.firing", now)
+        return
+    rank = rules.ADJUSTMENT_FAMILY.index
+    escalated = rank(top) > rank(alert.rule)
+    earlier = alert.rule if escalated else (alert.details or {}).get("escalated_from")
+    details = {**finding.details, "escalated_from": earlier} if earlier else finding.details
+    if alert.rule == top and alert.details == details and alert.summary == finding.summary:
+        return
+    alert.rule = top
+    alert.severity = rules.RULE_SEVERITY[top]
+    alert.summary = finding.summary
+    alert.details = details
+    alert.updated_at = now
+    if escalated:
+        alert.status = "firing"
+        session.flush()
+        emit(session, axis, alert, "alert.firing", now)
 
 
 def _resolve(session: Session, axis: Axis, alert: Alert, reason: str, now: datetime) -> None:

@@ -124,3 +124,23 @@ class WebhookAttempt(Base):
     status_code: Mapped[int | None] = mapped_column(Integer, nullable=True)
     latency_ms: Mapped[float] = mapped_column(Float)
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
+
+
+class AlertSilence(Base):
+    """No notifications for a head (``axis`` None) or one of its axes until ``expires_at``.
+
+    Alerts still fire, change and resolve, and the dashboard and the event stream still show
+    them: a silence only keeps the outbox from sending (nothing the system concludes is hidden).
+    """
+
+    __tablename__ = "alert_silences"
+    __table_args__ = (Index("ix_alert_silences_head_expires", "head_id", "expires_at"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    head_id: Mapped[int] = mapped_column(ForeignKey("heads.id", ondelete="CASCADE"))
+    axis: Mapped[str | None] = mapped_column(String(8), nullable=True)
+    reason: Mapped[str] = mapped_column(Text)
+    created_by: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    expires_at: Mapped[datetime]
+    ended_at: Mapped[datetime | None] = mapped_column(nullable=True)

@@ -19,11 +19,14 @@ from shimcast.alerts.models import (
     SEVERITY_RANK,
     Alert,
     AlertEvent,
+    AlertSilence,
     WebhookDelivery,
     WebhookSubscription,
 )
 from shimcast.alerts.schemas import alert_json
+from shimcast.config import Settings, get_settings
 from shimcast.fleet.models import Axis
+from shimcast.web import dashboard_url
 
 HUB_KEY = "alerts_hub"
 PENDING_KEY = "alerts_pending"
@@ -33,21 +36,54 @@ def hub_of(session: Session) -> AlertHub | None:
     return session.info.get(HUB_KEY)
 
 
+def settings_of(session: Session) -> Settings:
+    hub = hub_of(session)
+    return hub.settings if hub is not None else get_settings()
+
+
 def _subscribed(subscription: WebhookSubscription, severity: str, site: str | None) -> bool:
     if SEVERITY_RANK[severity] < SEVERITY_RANK[subscription.min_severity]:
         return False
     return subscription.site is None or subscription.site == site
 
 
+def silenced(session: Session, axis: Axis, now: datetime) -> bool:
+    """An unexpired, unended silence covers the axis (or its whole head)."""
+    return (
+        session.scalar(
+            select(AlertSilence.id)
+            .where(
+                AlertSilence.head_id == axis.head_id,
+                (AlertSilence.axis.is_(None)) | (AlertSilence.axis == axis.name),
+                AlertSilence.ended_at.is_(None),
+                AlertSilence.expires_at > now,
+            )
+            .limit(1)
+        )
+        is not None
+    )
+
+
 def emit(session: Session, axis: Axis, alert: Alert, event_type: str, now: datetime) -> None:
-    """Write the event and its outbox rows; queue the in-process publication for after commit."""
+    """Write the event and its outbox rows; queue the in-process publication for after commit.
+
+    Under a silence the event is written and published (pages and streams show it) but no
+    delivery is queued."""
     head = axis.head
-    message = {"type": event_type, "alert": alert_json(alert, head.serial, axis.name, head.site)}
+    base_url = settings_of(session).public_base_url
+    message = {
+        "type": event_type,
+        "alert": alert_json(alert, head.serial, axis.name, head.site),
+        "links": {"dashboard": dashboard_url(base_url, head.serial, axis.name)},
+    }
     row = AlertEvent(
         uid=uuid.uuid4().hex, alert_id=alert.id, type=event_type, payload=message, created_at=now
     )
     session.add(row)
     session.flush()
+    if silenced(session, axis, now):
+        session.info.setdefault(PENDING_KEY, []).append((row.id, message, False))
+        return
     deliveries = [
         WebhookDelivery(
             event_id=row.id,

@@ -13,12 +13,16 @@ from sse_starlette import EventSourceResponse, ServerSentEvent
 from shimcast.alerts import fanout, service
 from shimcast.alerts.schemas import (
     AckIn,
+    AckMany,
+    AckManyOut,
     AlertOut,
     AlertStatus,
     DeliveryOut,
     DeliveryStatus,
     Rule,
     Severity,
+    SilenceIn,
+    SilenceOut,
     WebhookCreated,
     WebhookIn,
     WebhookOut,
@@ -65,6 +69,46 @@ def get_alerts(
 @router.get("/alerts/{alert_id}", dependencies=read)
 def get_alert(alert_id: Id, session: SessionDep) -> AlertOut:
     return service.get_alert(session, alert_id)
+
+
+@router.post("/alerts/ack")
+def ack_alerts(
+    body: AckMany,
+    session: SessionDep,
+    key: Annotated[ApiKey, Depends(require_scope("maintain"))],
+) -> AckManyOut:
+    """Acknowledge several alerts at once: `{"ids": [...], "note"?}` (at most 500)."""
+    return AckManyOut(
+        **service.acknowledge_many(session, body.ids, key.name or key.prefix, body.note)
+    )
+
+
+@router.post("/silences", status_code=201)
+def post_silence(
+    body: SilenceIn,
+    session: SessionDep,
+    key: Annotated[ApiKey, Depends(require_scope("maintain"))],
+) -> SilenceOut:
+    """No notifications for a head or one axis until `expires_at`; who and why are kept."""
+    return SilenceOut(**service.create_silence(session, body, key.name or key.prefix))
+
+
+@router.get("/silences", dependencies=read)
+def get_silences(
+    session: SessionDep,
+    active: bool | None = None,
+    serial: str | None = None,
+    limit: Limit = 100,
+    offset: Offset = 0,
+) -> Page[SilenceOut]:
+    total, items = service.list_silences(session, active, serial, limit, offset)
+    return Page(total=total, items=items)
+
+
+@router.delete("/silences/{silence_id}", dependencies=[Depends(require_scope("maintain"))])
+def delete_silence(silence_id: Id, session: SessionDep) -> SilenceOut:
+    """End a silence now (it stays listed, with `ended_at`)."""
+    return SilenceOut(**service.end_silence(session, silence_id))
 
 
 @router.post("/alerts/{alert_id}/ack")

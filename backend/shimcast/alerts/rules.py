@@ -7,7 +7,7 @@ out of the result, so its open alert, if any, stays as it is.
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta
 
-from shimcast.core.units import SECONDS_PER_DAY
+from shimcast.core.units import ARCSEC_PER_DEG, SECONDS_PER_DAY
 from shimcast.estimates.summary import EstimateSummary
 
 RULE_SEVERITY = {
@@ -71,6 +71,16 @@ def _iso(moment: datetime | None) -> str | None:
     return None if moment is None else moment.isoformat().replace("+00:00", "Z")
 
 
+def _angle(value_deg: float) -> str:
+    """Both units, as calibrators (arc-seconds) and the API (degrees) give them."""
+    return f"{value_deg:.5f}° ({value_deg * ARCSEC_PER_DEG:.1f}″)"
+
+
+def _within(days_left: float) -> str:
+    """ "now" for a date that has come, else "in 3.2 days"."""
+    return "now" if days_left <= 0.05 else f"in {days_left:.1f} days"
+
+
 def _days(delta: timedelta) -> float:
     return delta.total_seconds() / SECONDS_PER_DAY
 
@@ -83,12 +93,14 @@ def limit_exceeded(facts: AxisFacts) -> Finding:
         return Finding(False, reason=f"backlash {facts.summary.backlash_deg:.5f}° within the limit")
     return Finding(
         True,
-        f"{facts.label}: estimated backlash {facts.summary.backlash_deg:.5f}° is above the "
-        f"{facts.limit_deg:.5f}° limit",
+        f"{facts.label}: estimated backlash {_angle(facts.summary.backlash_deg)} is above the "
+        f"{_angle(facts.limit_deg)} limit",
         {
             "backlash_deg": facts.summary.backlash_deg,
+            "backlash_arcsec": facts.summary.backlash_deg * ARCSEC_PER_DEG,
             "backlash_sigma_deg": facts.summary.backlash_sigma_deg,
             "limit_deg": facts.limit_deg,
+            "limit_arcsec": facts.limit_deg * ARCSEC_PER_DEG,
         },
     )
 
@@ -102,8 +114,8 @@ def adjustment_due(facts: AxisFacts, lead_days: float, now: datetime) -> Finding
         return Finding(False, reason=f"P50 due date {days_left:.1f} days away")
     return Finding(
         True,
-        f"{facts.label}: adjustment due in {max(days_left, 0.0):.1f} days (P50 "
-        f"{facts.summary.due_p50:%Y-%m-%d})",
+        f"{facts.label}: adjustment due {_within(days_left)} "
+        f"(P50 {facts.summary.due_p50:%Y-%m-%d})",
         {
             "due_p10": _iso(facts.summary.due_p10),
             "due_p50": _iso(facts.summary.due_p50),
@@ -122,8 +134,8 @@ def adjustment_planned(facts: AxisFacts, planned_days: float, now: datetime) -> 
         return Finding(False, reason=f"P10 due date {days_left:.1f} days away")
     return Finding(
         True,
-        f"{facts.label}: plan an adjustment; 10 % chance it is due within "
-        f"{max(days_left, 0.0):.1f} days",
+        f"{facts.label}: plan an adjustment; 10 % chance it is due {_within(days_left)}"
+        f" (P10 {facts.summary.due_p10:%Y-%m-%d})",
         {
             "due_p10": _iso(facts.summary.due_p10),
             "due_p50": _iso(facts.summary.due_p50),

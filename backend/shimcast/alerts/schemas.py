@@ -1,11 +1,11 @@
 """Bodies of the alert, webhook and event endpoints."""
 
 from datetime import datetime
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import AnyHttpUrl, BaseModel, Field
 
-from shimcast.schemas import OutModel, StrictModel
+from shimcast.schemas import MAX_ID, OutModel, PlanTime, StrictModel
 
 Severity = Literal["warning", "minor", "major", "critical"]
 AlertStatus = Literal["firing", "acknowledged", "resolved"]
@@ -104,3 +104,35 @@ class DeliveryOut(BaseModel):
     last_latency_ms: float | None
     last_error: str | None
     log: list[AttemptOut]
+
+
+class AckMany(StrictModel):
+    ids: Annotated[
+        list[Annotated[int, Field(ge=1, le=MAX_ID)]], Field(min_length=1, max_length=500)
+    ]
+    note: str | None = Field(default=None, max_length=2000)
+
+
+class AckManyOut(BaseModel):
+    acknowledged: list[int] = Field(description="Alerts this request acknowledged.")
+    unchanged: list[int] = Field(description="Already acknowledged, or resolved meanwhile.")
+    items: list[AlertOut]
+
+
+class SilenceIn(StrictModel):
+    serial: str = Field(max_length=64)
+    axis: Literal["A", "C"] | None = Field(default=None, description="None: the whole head.")
+    expires_at: PlanTime
+    reason: str = Field(min_length=1, max_length=2000)
+
+
+class SilenceOut(BaseModel):
+    id: int
+    serial: str
+    axis: str | None
+    reason: str
+    created_by: str | None
+    created_at: datetime
+    expires_at: datetime
+    ended_at: datetime | None
+    active: bool

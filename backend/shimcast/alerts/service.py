@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session
 from shimcast.alerts.models import (
     Alert,
     AlertEvent,
+    AlertSilence,
     WebhookAttempt,
     WebhookDelivery,
     WebhookSubscription,
@@ -17,7 +18,7 @@ from shimcast.alerts.models import (
 from shimcast.alerts.outbox import emit
 from shimcast.alerts.schemas import alert_json
 from shimcast.database import utcnow
-from shimcast.errors import Conflict, NotFound
+from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.fleet.models import Axis, Head
 
 
@@ -82,6 +83,114 @@ def acknowledge(session: Session, alert_id: int, who: str | None, note: str | No
         emit(session, session.get(Axis, alert.axis_id), alert, "alert.acknowledged", now)
         session.commit()
     return get_alert(session, alert_id)
+
+
+def acknowledge_many(session: Session, ids: list[int], who: str | None, note: str | None) -> dict:
+    """Acknowledge several alerts in one transaction. An unknown id is a 422 naming its index
+    and acknowledges nothing; acknowledged or resolved ones are left as they are (unchanged)."""
+    wanted = list(dict.fromkeys(ids))
+    rows = {
+        alert.id: alert
+        for alert in session.scalars(
+            select(Alert).where(Alert.id.in_(wanted)).order_by(Alert.id).with_for_update()
+        )
+    }
+    missing = [i for i, alert_id in enumerate(ids) if alert_id not in rows]
+    if missing:
+        raise Unprocessable(
+            [problem(["body", "ids", i], f"no alert {ids[i]}", "not_found") for i in missing]
+        )
+    now = utcnow()
+    acknowledged, unchanged = [], []
+    for alert_id in wanted:
+        alert = rows[alert_id]
+        if alert.status != "firing":
+            unchanged.append(alert_id)
+            continue
+        alert.status = "acknowledged"
+        alert.acknowledged_at = now
+        alert.acknowledged_by = who
+        alert.ack_note = note
+        alert.updated_at = now
+        emit(session, session.get(Axis, alert.axis_id), alert, "alert.acknowledged", now)
+        acknowledged.append(alert_id)
+    session.commit()
+    items = [get_alert(session, alert_id) for alert_id in wanted]
+    return {"acknowledged": acknowledged, "unchanged": unchanged, "items": items}
+
+
+# --- silences -----------------------------------------------------------------------------------
+
+
+def _silence_out(silence: AlertSilence, serial: str, now) -> dict:
+    return {
+        "id": silence.id,
+        "serial": serial,
+        "axis": silence.axis,
+        "reason": silence.reason,
+        "created_by": silence.created_by,
+        "created_at": silence.created_at,
+        "expires_at": silence.expires_at,
+        "ended_at": silence.ended_at,
+        "active": silence.ended_at is None and silence.expires_at > now,
+    }
+
+
+def create_silence(session: Session, body, who: str | None) -> dict:
+    head = session.scalar(select(Head).where(Head.serial == body.serial))
+    if head is None:
+        raise Unprocessable([problem(["body", "serial"], f"no head {body.serial!r}")])
+    now = utcnow()
+    if body.expires_at <= now:
+        raise Unprocessable([problem(["body", "expires_at"], "lies in the past")])
+    silence = AlertSilence(
+        head_id=head.id,
+        axis=body.axis,
+        reason=body.reason,
+        created_by=who,
+        created_at=now,
+        expires_at=body.expires_at,
+    )
+    session.add(silence)
+    session.commit()
+    return _silence_out(silence, head.serial, now)
+
+
+def list_silences(
+    session: Session, active: bool | None, serial: str | None, limit: int, offset: int
+) -> tuple[int, list[dict]]:
+    now = utcnow()
+    query = select(AlertSilence, Head.serial).join(Head, AlertSilence.head_id == Head.id)
+    is_active = AlertSilence.ended_at.is_(None) & (AlertSilence.expires_at > now)
+    if active is True:
+        query = query.where(is_active)
+    elif active is False:
+        query = query.where(~is_active)
+    if serial:
+        query = query.where(Head.serial == serial)
+    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
+    rows = session.execute(
+        query.order_by(AlertSilence.created_at.desc(), AlertSilence.id.desc())
+        .limit(limit)
+        .offset(offset)
+    ).all()
+    return total, [_silence_out(silence, serial, now) for silence, serial in rows]
+
+
+def end_silence(session: Session, silence_id: int) -> dict:
+    row = session.execute(
+        select(AlertSilence, Head.serial)
+        .join(Head, AlertSilence.head_id == Head.id)
+        .where(AlertSilence.id == silence_id)
+    ).first()
+    if row is None:
+        raise NotFound(f"no silence {silence_id}")
+    silence, serial = row
+    now = utcnow()
+    if silence.ended_at is None and silence.expires_at > now:
+        silence.ended_at = now
+        session.commit()
+    return _silence_out(silence, serial, now)
 
 
 def new_secret() -> str:

@@ -5,13 +5,9 @@ from datetime import datetime, timedelta
 from icalendar import Calendar, Event
 
 from shimcast.core.units import ARCSEC_PER_DEG
+from shimcast.web import dashboard_url
 
 PRODID = "-//Shimcast//maintenance jobs//EN"
-
-
-def dashboard_url(base_url: str, serial: str, axis: str) -> str:
-    """Absolute URL of an axis page: base URL + /heads/{serial}/axes/{axis}."""
-    return f"{base_url.rstrip('/')}/heads/{serial}/axes/{axis}"
 
 
 def _description(job: dict, url: str) -> str:

@@ -3,21 +3,28 @@
 (``document.body.dataset.ready``, set after the table and every chart are drawn).
 
     .venv/bin/python bench/dashboard.py [--dialect postgresql|sqlite] [--heads 2000] [--runs 5]
+        [--baseline-frontend DIR]
 
 Cold runs open a new browser context each (empty cache, so plotly.js is fetched and compiled
 each time; the first is a warm-up of the server and is not counted). Warm runs use one persistent
 browser profile, as a returning engineer's browser: after two loads Chromium serves plotly.js
 from its cache with the compiled code; the data are fetched anew. The figure is
 ``performance.now()`` at the ready flag, i.e. milliseconds since navigation start.
+
+``--baseline-frontend DIR`` (e.g. an older ``frontend/`` from ``git archive``) adds a same-run
+comparison: a second server on the same database serves DIR, and cold loads of both are
+alternated, so the ratio new/baseline is not at the mercy of the machine's load.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -73,6 +80,32 @@ def time_page(playwright, browser, url: str, runs: int, viewport=(1366, 900)) ->
     return {"cold": cold[1:], "warm": warm[2:]}
 
 
+def compare_frontends(browser, database_url: str, path: str, baseline: str, runs: int) -> str:
+    """Alternated cold loads of this frontend and ``baseline`` on one database: medians, ratio."""
+    urls = {}
+    with ExitStack() as stack:
+        for name, directory in (("baseline", baseline), ("this", None)):
+            if directory:
+                os.environ["SHIMCAST_FRONTEND_DIR"] = directory
+            try:
+                urls[name] = stack.enter_context(running_server(database_url))
+            finally:
+                os.environ.pop("SHIMCAST_FRONTEND_DIR", None)
+        times: dict[str, list[float]] = {"baseline": [], "this": []}
+        for i in range(runs + 1):
+            for name in ("baseline", "this") if i % 2 == 0 else ("this", "baseline"):
+                context = browser.new_context(viewport={"width": 1366, "height": 900})
+                ms = _ready_ms(context.new_page(), urls[name] + path)
+                context.close()
+                if i:  # the first round warms both servers up
+                    times[name].append(ms)
+    base, this = statistics.median(times["baseline"]), statistics.median(times["this"])
+    return (
+        f"{path}: this frontend {this:.0f} ms, baseline {base:.0f} ms (medians of {runs} "
+        f"alternated cold loads), ratio {this / base:.2f}"
+    )
+
+
 def summary(name: str, timings: dict[str, list[float]]) -> str:
     lines = []
     for cache, times in timings.items():
@@ -93,6 +126,7 @@ def main() -> None:
     parser.add_argument("--heads", type=int, default=2000)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--current-samples-per-day", type=int, default=2000)
+    parser.add_argument("--baseline-frontend", help="a frontend/ directory to compare against")
     args = parser.parse_args()
 
     results = {}
@@ -104,7 +138,9 @@ def main() -> None:
             print(f"fleet of {args.heads} heads generated in {time.perf_counter() - clock:.0f} s")
             with running_server(url) as base_url:
                 results["fleet"] = time_page(p, browser, f"{base_url}/", args.runs)
-        print(summary("fleet", results["fleet"]), flush=True)
+            print(summary("fleet", results["fleet"]), flush=True)
+            if args.baseline_frontend:
+                print(compare_frontends(browser, url, "/", args.baseline_frontend, args.runs))
         with fresh_database("dashboard_axis", args.dialect) as url:
             clock = time.perf_counter()
             serials = generate_fleet(
@@ -116,11 +152,12 @@ def main() -> None:
                 verbose=False,
             )
             print(f"10-year axis generated in {time.perf_counter() - clock:.0f} s")
+            path = f"/heads/{serials[0]}/axes/A"
             with running_server(url) as base_url:
-                results["axis"] = time_page(
-                    p, browser, f"{base_url}/heads/{serials[0]}/axes/A", args.runs
-                )
-        print(summary("axis", results["axis"]), flush=True)
+                results["axis"] = time_page(p, browser, f"{base_url}{path}", args.runs)
+            print(summary("axis", results["axis"]), flush=True)
+            if args.baseline_frontend:
+                print(compare_frontends(browser, url, path, args.baseline_frontend, args.runs))
         browser.close()
 
 

@@ -1,4 +1,5 @@
-"""Forecast accuracy benchmark: due-date error of the Shimcast filter against two baselines.
+"""Forecast accuracy benchmark: due-date error of the Shimcast filter against baselines, on the
+own simulator and on real wear curves (PHM 2010 milling flank wear, bench/data/phm2010/).
 
 Simulator (own, independent of the demo data): per axis a true backlash path at 20 °C with
 run-in wear A (1 - exp(-t / tau)), a drifting wear rate (integrated random walk with intensity
@@ -19,15 +20,32 @@ confirming reading); any other confirmed step is unmatched, and harmful when it 
 level away from the truth (|level after - truth| > |no-step prediction - truth| at the
 confirming reading); an unmatched, not harmful step recovers a filter that had lost the level.
 
-    .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N]
+Real curves (``--data phm``): each of the nine flutes of cutters c1, c4, c6 is an axis with
+backlash_deg = wear_um / 30000 (150 um = the 0.005 deg limit), one cut = 2 days, a reading every
+5th cut by a method drawn from METHOD_P with the filter's default sigma for it (seeded), no
+temperature; REPS noise draws per curve.  Leave one cutter out: parameters (and, for ours, the
+empirical-Bayes growth prior from the training axes' final growth) come from the other two
+cutters' curves.  Scored at 90/30/10 days before the crossing and at every reading from the
+3rd on ("all").
+
+"today" is the filter as it was before issue 9 (commit TODAY_COMMIT), loaded from git into a
+temporary package, fitted the same way, for the side-by-side comparison.
+
+    .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N] [--data sim|phm|both]
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import importlib
 import math
+import subprocess
+import sys
+import tempfile
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.stats import t as student_t
@@ -37,9 +55,18 @@ from shimcast.core.estimation import (
     FilterParams,
     Reading,
     fit_params,
+    fleet_growth_prior,
     forecast,
+    replay,
     update,
 )
+
+REPO = Path(__file__).resolve().parents[1]
+PHM_DIR = REPO / "bench" / "data" / "phm2010"
+TODAY_COMMIT = "62123df"  # the estimation core before issue 9
+PHM_UM_PER_DEG = 30000.0
+PHM_DAYS_PER_CUT = 2.0
+PHM_CUTS_PER_READING = 5
 
 LIMIT_DEG = 0.005
 HORIZONS_DAYS = (90, 30, 10)
@@ -136,17 +163,46 @@ def oracle_params() -> FilterParams:
     )
 
 
-def kalman_due(axis: SimAxis, params: FilterParams, as_of_days: list[float]):
-    """(p10, p50, p90) day for each as_of, from one incremental pass."""
+def today_estimation():
+    """The estimation package at TODAY_COMMIT, imported from a temporary copy (git show)."""
+    root = Path(tempfile.mkdtemp(prefix="shimcast-today-"))
+    package = root / "today_estimation"
+    package.mkdir()
+    src = "backend/shimcast/core/estimation"
+    names = subprocess.run(
+        ["git", "-C", str(REPO), "ls-tree", "--name-only", f"{TODAY_COMMIT}:{src}"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.split()
+    for name in names:
+        text = subprocess.run(
+            ["git", "-C", str(REPO), "show", f"{TODAY_COMMIT}:{src}/{name}"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+        (package / name).write_text(text)
+    sys.path.insert(0, str(root))
+    return importlib.import_module("today_estimation")
+
+
+def kalman_due(axis: SimAxis, params: FilterParams, as_of_days: list[float], est=None):
+    """(p10, p50, p90) day for each as_of, from one incremental pass (``est``: the estimation
+    module, ours by default)."""
+    up, fc = (update, forecast) if est is None else (est.update, est.forecast)
     out = {}
     state = None
     todo = sorted(as_of_days)
     i = 0
     for a in todo:
         while i < len(axis.readings) and axis.readings[i].t_day <= a:
-            state = update(state, axis.readings[i], params).state
+            r = axis.readings[i]
+            if est is not None:
+                r = est.Reading(r.t_day, r.backlash_deg, r.method, r.temperature_c)
+            state = up(state, r, params).state
             i += 1
-        f = forecast(state, params, LIMIT_DEG, a, horizon_days=FORECAST_HORIZON_DAYS)
+        f = fc(state, params, LIMIT_DEG, a, horizon_days=FORECAST_HORIZON_DAYS)
         if f is None or f.due_p50_day is None:
             out[a] = None
         else:
@@ -166,7 +222,7 @@ def step_detection(axis: SimAxis, params: FilterParams):
         before = state
         res = update(state, reading, params)
         state = res.state
-        if not res.step_detected:
+        if not res.step_detected or res.change_kind != "step":
             continue
         if (
             axis.t_step_day is not None
@@ -224,75 +280,162 @@ def score(results: list[tuple[float, tuple | None, float]]):
     return float(np.median(errors)), float(np.mean(covered)), n_none, n_now
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="smaller fleets")
-    parser.add_argument("--seed", type=int, default=2024)
-    args = parser.parse_args()
+def phm_curves() -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+    """(name, cutter, cut numbers, wear um) of the nine PHM 2010 flutes."""
+    curves = []
+    for cutter in ("c1", "c4", "c6"):
+        with open(PHM_DIR / f"{cutter}_wear.csv", newline="") as fh:
+            rows = list(csv.reader(fh))[1:]
+        cut = np.array([float(r[0]) for r in rows])
+        for flute in (1, 2, 3):
+            wear = np.array([float(r[flute]) for r in rows])
+            curves.append((f"{cutter}_flute_{flute}", cutter, cut, wear))
+    return curves
+
+
+def phm_axis(cut: np.ndarray, wear_um: np.ndarray, rng: np.random.Generator) -> SimAxis:
+    """A PHM flute read as an axis (see the module docstring); t_cross interpolated."""
+    deg = wear_um / PHM_UM_PER_DEG
+    i = int(np.argmax(deg >= LIMIT_DEG))
+    frac = (LIMIT_DEG - deg[i - 1]) / (deg[i] - deg[i - 1])
+    t_cross = PHM_DAYS_PER_CUT * (cut[i - 1] + frac * (cut[i] - cut[i - 1]))
+    methods = list(METHOD_P)
+    probs = np.array([METHOD_P[m] for m in methods])
+    readings, truth = [], []
+    for k in range(PHM_CUTS_PER_READING - 1, len(cut), PHM_CUTS_PER_READING):
+        method = methods[rng.choice(len(methods), p=probs)]
+        sigma = DEFAULT_PARAMS.method_sigma_deg[method]
+        z = max(float(deg[k]) + rng.normal(0.0, sigma), 0.0)
+        readings.append(Reading(PHM_DAYS_PER_CUT * float(cut[k]), z, method, None))
+        truth.append(float(deg[k]))
+    return SimAxis(readings, float(t_cross), None, truth)
+
+
+def to_today(readings, est):
+    return [est.Reading(r.t_day, r.backlash_deg, r.method, r.temperature_c) for r in readings]
+
+
+def fit_both(train: list[SimAxis], est) -> tuple[FilterParams, object]:
+    """(ours: fitted + fleet growth prior, today's: fitted) on the training axes' histories."""
+    histories = [([r for r in a.readings if r.t_day <= a.t_cross_day], []) for a in train]
+    ours = fit_params(histories)
+    growths = [replay(r, [], ours).growth_deg_per_day for r, _ in histories]
+    ours = fleet_growth_prior(growths, ours)
+    today = est.fit_params([(to_today(r, est), []) for r, _ in histories])
+    return ours, today
+
+
+def score_rows(rows: dict, names: list[str], keys: list) -> None:
+    head = f"{'point':>8} | " + " | ".join(f"{n + ' MAE':>11} {'cov':>4}" for n in names)
+    head += " | " + " ".join(f"{names[0] + '/' + n:>12}" for n in names[1:])
+    print(head)
+    print("-" * len(head))
+    for key in keys:
+        scores = [score(rows[n][key]) for n in names]
+        cells = " | ".join(f"{mae:>11.1f} {cov:>4.0%}" for mae, cov, _, _ in scores)
+        ratios = " ".join(f"{scores[0][0] / sc[0]:>12.2f}" for sc in scores[1:])
+        label = f"{key} d" if isinstance(key, int) else key
+        n_points = len(rows[names[0]][key])
+        print(f"{label:>8} | {cells} | {ratios}   (n = {n_points})")
+
+
+def run_phm(args, est) -> None:
+    rng = np.random.default_rng(args.seed)
+    curves = phm_curves()
+    axes = [(c, phm_axis(cut, w, rng)) for _, c, cut, w in curves for _ in range(args.reps)]
+    names = ["ours", "today", "LS10"]
+    keys = [*HORIZONS_DAYS, "all"]
+    rows = {n: {k: [] for k in keys} for n in names}
+    for held_out in ("c1", "c4", "c6"):
+        ours_p, today_p = fit_both([a for c, a in axes if c != held_out], est)
+        print(
+            f"held out {held_out}: q ours {ours_p.q_deg2_per_day3:.2e}, today "
+            f"{today_p.q_deg2_per_day3:.2e}; growth prior {ours_p.growth_prior_deg_per_day:.2e}"
+            f" ± {ours_p.growth_prior_sigma_deg_per_day:.2e} deg/day"
+        )
+        for c, axis in axes:
+            if c != held_out:
+                continue
+            points = {h: axis.t_cross_day - h for h in HORIZONS_DAYS}
+            every = [r.t_day for r in axis.readings[2:] if r.t_day < axis.t_cross_day]
+            as_ofs = list(points.values()) + every
+            dues = {
+                "ours": kalman_due(axis, ours_p, as_ofs),
+                "today": kalman_due(axis, today_p, as_ofs, est),
+            }
+            for key, when in [*points.items(), *(("all", a) for a in every)]:
+                for n in ("ours", "today"):
+                    rows[n][key].append((axis.t_cross_day, dues[n][when], when))
+                rows["LS10"][key].append((axis.t_cross_day, ls_due(axis, when), when))
+    print(f"\nPHM 2010 real wear curves: 9 flutes x {args.reps} noise draws, seed {args.seed}")
+    score_rows(rows, names, keys)
+
+
+def run_sim(args, est) -> None:
     n_train, n_test = (20, 60) if args.quick else (40, 200)
     rng = np.random.default_rng(args.seed)
-    started = time.perf_counter()
-
     train = simulate_fleet(rng, n_train, min_cross_day=0.0)
-    # The fleet's recorded histories: readings until each axis crossed its limit.
-    histories = [([r for r in a.readings if r.t_day <= a.t_cross_day], []) for a in train]
     fit_start = time.perf_counter()
-    fitted = fit_params(histories)
+    fitted, today_p = fit_both(train, est)
     fit_s = time.perf_counter() - fit_start
     oracle = oracle_params()
+    today_oracle = est.FilterParams.from_dict(
+        {k: v for k, v in oracle.to_dict().items() if k in est.FilterParams.__dataclass_fields__}
+    )
     test = simulate_fleet(rng, n_test, min_cross_day=max(HORIZONS_DAYS) + 60.0)
-
-    rows = {name: {h: [] for h in HORIZONS_DAYS} for name in ("ours", "ls", "oracle")}
+    names = ["ours", "today", "LS10", "KF*", "today KF*"]
+    rows = {n: {h: [] for h in HORIZONS_DAYS} for n in names}
     detections = [step_detection(axis, fitted) for axis in test]
     for axis in test:
         as_ofs = {h: axis.t_cross_day - h for h in HORIZONS_DAYS}
-        ours = kalman_due(axis, fitted, list(as_ofs.values()))
-        orc = kalman_due(axis, oracle, list(as_ofs.values()))
+        when = list(as_ofs.values())
+        dues = {
+            "ours": kalman_due(axis, fitted, when),
+            "today": kalman_due(axis, today_p, when, est),
+            "KF*": kalman_due(axis, oracle, when),
+            "today KF*": kalman_due(axis, today_oracle, when, est),
+        }
         for h, a in as_ofs.items():
-            rows["ours"][h].append((axis.t_cross_day, ours[a], a))
-            rows["oracle"][h].append((axis.t_cross_day, orc[a], a))
-            rows["ls"][h].append((axis.t_cross_day, ls_due(axis, a), a))
-
-    print(
-        f"train axes {n_train} ({sum(len(r) for r, _ in histories)} readings), "
-        f"test axes {n_test}, seed {args.seed}"
-    )
+            for n, due in dues.items():
+                rows[n][h].append((axis.t_cross_day, due[a], a))
+            rows["LS10"][h].append((axis.t_cross_day, ls_due(axis, a), a))
+    print(f"simulator: train axes {n_train}, test axes {n_test}, seed {args.seed}")
     print(
         f"fit_params: q = {fitted.q_deg2_per_day3:.3g} deg^2/day^3 (truth {Q_TRUE:.3g}), "
-        f"fitted={fitted.fitted}, {fit_s:.1f} s"
+        f"fitted={fitted.fitted}, {fit_s:.1f} s (both filters); growth prior "
+        f"{fitted.growth_prior_deg_per_day:.2e} ± {fitted.growth_prior_sigma_deg_per_day:.2e}"
     )
-    print("method sigma (deg): fitted vs truth")
-    for m, s_true in TRUE_SIGMA_DEG.items():
-        s_fit = math.sqrt(fitted.measurement_variance(m))
-        print(f"  {m:22s} {s_fit:.2e}  {s_true:.2e}")
-    print()
-    head = (
-        f"{'horizon':>8} | {'ours MAE':>8} {'cov':>4} {'none':>4} {'now':>4} | "
-        f"{'LS10 MAE':>8} {'cov':>4} {'none':>4} {'now':>4} | "
-        f"{'KF* MAE':>8} {'cov':>4} {'none':>4} {'now':>4} | {'ours/LS':>7} {'ours/KF*':>8}"
-    )
-    print(head)
-    print("-" * len(head))
-    for h in HORIZONS_DAYS:
-        cells = []
-        scores = [score(rows[name][h]) for name in ("ours", "ls", "oracle")]
-        for mae, cov, n_none, n_now in scores:
-            cells.append(f"{mae:>8.1f} {cov:>4.0%} {n_none:>4} {n_now:>4}")
-        ratio_ls = scores[0][0] / scores[1][0]
-        ratio_kf = scores[0][0] / scores[2][0]
-        print(f"{h:>6} d | " + " | ".join(cells) + f" | {ratio_ls:>7.2f} {ratio_kf:>8.2f}")
+    score_rows(rows, names, list(HORIZONS_DAYS))
     n_step_axes = sum(1 for a in test if a.t_step_day is not None)
     delays = [d for d, _, _ in detections if d is not None]
     print(
-        f"\nsteps (ours): {len(delays)} of {n_step_axes} simulated steps found "
+        f"steps (ours): {len(delays)} of {n_step_axes} simulated steps found "
         f"(median delay {np.median(delays) if delays else float('nan'):.0f} d); "
         f"{sum(n for _, n, _ in detections)} unmatched steps on "
         f"{sum(1 for _, n, _ in detections if n)} of {len(test)} axes, "
         f"{sum(n for _, _, n in detections)} of them harmful"
     )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="smaller fleets, 3 noise draws")
+    parser.add_argument("--seed", type=int, default=2024)
+    parser.add_argument("--data", choices=("sim", "phm", "both"), default="both")
+    parser.add_argument("--reps", type=int, default=None, help="noise draws per PHM curve")
+    args = parser.parse_args()
+    if args.reps is None:
+        args.reps = 3 if args.quick else 10
+    started = time.perf_counter()
+    est = today_estimation()
+    if args.data in ("sim", "both"):
+        run_sim(args, est)
+    if args.data in ("phm", "both"):
+        print()
+        run_phm(args, est)
     print(
-        "\nMAE = median absolute error of P50 (days); cov = share with t_cross in [P10, P90]; "
-        "none = no due date, now = due now (estimate above the limit).",
+        "\nMAE = median absolute error of P50 (days); cov = share with t_cross in [P10, P90]; a "
+        "missing due date counts as P50 = as_of + 5 years and not covered; ratios: ours / other.",
         f"{time.perf_counter() - started:.0f} s",
     )
 

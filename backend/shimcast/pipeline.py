@@ -14,6 +14,8 @@ stored, estimated and judged, or none of it is; ``ingest_backlash``, ``ingest_ad
 transaction (a connector's poll, a completed job, a bulk loader).
 """
 
+from typing import NamedTuple
+
 from sqlalchemy.orm import Session
 
 from shimcast.alerts import lifecycle
@@ -37,17 +39,35 @@ def _judge(
     lifecycle.judge(session, axis, summary, evidence, with_friction=with_friction)
 
 
+class BacklashIngested(NamedTuple):
+    """What a batch became: stored and duplicate counts, and the batch indices of the stored
+    readings the filter doubts (reported, never dropped)."""
+
+    accepted: int
+    duplicates: int
+    suspect: list[int]  # out of the gate, awaiting confirmation by a later reading
+    outliers: list[int]  # out of the gate and refuted
+
+
 def ingest_backlash(
     session: Session,
     axis: Axis,
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
-) -> tuple[int, int]:
+) -> BacklashIngested:
     """Store readings (a known ``key`` is a duplicate), estimate, judge; the caller commits."""
-    stored, duplicates = measurements.add_backlash(session, axis, rows, spreads)
-    if stored:  # duplicates only: the estimate did not change, nothing to judge
-        _judge(session, axis, estimates.ingest_readings(session, axis, stored))
-    return len(stored), duplicates
+    stored = measurements.add_backlash(session, axis, rows, spreads)
+    if not stored.rows:  # duplicates only: the estimate did not change, nothing to judge
+        return BacklashIngested(0, stored.duplicates, [], [])
+    estimate, verdicts = estimates.ingest_readings(session, axis, stored.rows)
+    _judge(session, axis, estimate)
+    pairs = list(zip(stored.batch_index, verdicts, strict=True))
+    return BacklashIngested(
+        len(stored.rows),
+        stored.duplicates,
+        sorted(i for i, v in pairs if v == "suspect"),
+        sorted(i for i, v in pairs if v == "outlier"),
+    )
 
 
 def judge_current(session: Session, axis: Axis) -> None:
@@ -60,11 +80,11 @@ def add_backlash(
     axis: Axis,
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
-) -> tuple[int, int]:
-    """``ingest_backlash`` in a transaction of its own: (accepted, duplicates)."""
-    accepted, duplicates = ingest_backlash(session, axis, rows, spreads)
+) -> BacklashIngested:
+    """``ingest_backlash`` in a transaction of its own."""
+    ingested = ingest_backlash(session, axis, rows, spreads)
     session.commit()
-    return accepted, duplicates
+    return ingested
 
 
 def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
@@ -77,7 +97,7 @@ def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
 
 def add_positioning(session: Session, axis: Axis, body) -> PositioningRun:
     run, reading = measurements.add_positioning(session, axis, body)
-    _judge(session, axis, estimates.ingest_readings(session, axis, [reading]))
+    _judge(session, axis, estimates.ingest_readings(session, axis, [reading])[0])
     session.commit()
     return run
 
@@ -86,10 +106,12 @@ def add_reversal_readings(
     session: Session, axis: Axis, columns: dict, detector_options: dict
 ) -> dict:
     made = measurements.reversal_readings(axis, columns, detector_options)
-    accepted, duplicates = (
-        add_backlash(session, axis, made.rows, made.spreads) if made.rows else (0, 0)
+    ingested = (
+        add_backlash(session, axis, made.rows, made.spreads)
+        if made.rows
+        else BacklashIngested(0, 0, [], [])
     )
-    return {**made.report, "accepted": accepted, "duplicates": duplicates}
+    return {**made.report, **ingested._asdict()}
 
 
 def ingest_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:

@@ -51,7 +51,7 @@ def test_racing_retries_with_one_key_store_it_once(app, head, db_url):
     for thread in threads:
         thread.join()
     assert errors == []
-    assert sorted(results) == [(0, 1)] * (n - 1) + [(1, 0)]
+    assert sorted((r.accepted, r.duplicates) for r in results) == [(0, 1)] * (n - 1) + [(1, 0)]
 
 
 def test_numbers_beyond_a_double(client, auth, head):

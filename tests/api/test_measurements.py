@@ -36,7 +36,7 @@ def test_post_and_list_backlash(client, auth, head, session):
     rows = [reading(21, 0.0010), reading(14, 0.0012, temperature_c=24.5), reading(7, 0.0014)]
     response = client.post(f"{BASE}/backlash", json={"measurements": rows}, headers=auth["ingest"])
     assert response.status_code == 201, response.text
-    assert response.json() == {"accepted": 3, "duplicates": 0}
+    assert response.json() == {"accepted": 3, "duplicates": 0, "suspect": [], "outliers": []}
     listing = client.get(f"{BASE}/backlash", headers=auth["read"]).json()
     assert listing["total"] == 3
     assert [item["backlash_deg"] for item in listing["items"]] == [0.0014, 0.0012, 0.0010]
@@ -61,10 +61,10 @@ def test_zero_backlash_is_valid(client, auth, head):
 def test_idempotency_key(client, auth, head, session):
     rows = [reading(3, key="gw7-0001"), reading(2, key="gw7-0002")]
     first = client.post(f"{BASE}/backlash", json={"measurements": rows}, headers=auth["ingest"])
-    assert first.json() == {"accepted": 2, "duplicates": 0}
+    assert first.json() == {"accepted": 2, "duplicates": 0, "suspect": [], "outliers": []}
     again = [*rows, reading(1, key="gw7-0003"), reading(1, key="gw7-0003")]
     second = client.post(f"{BASE}/backlash", json={"measurements": again}, headers=auth["ingest"])
-    assert second.json() == {"accepted": 1, "duplicates": 3}
+    assert second.json() == {"accepted": 1, "duplicates": 3, "suspect": [], "outliers": []}
     assert count_backlash(session) == 3
 
 

@@ -11,7 +11,7 @@ pytestmark = pytest.mark.browser
 # The committed screenshots are refreshed only on request, so `make test` leaves the tree clean:
 # SHIMCAST_UPDATE_SCREENSHOTS=1 make test
 DOCS_SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
-STATUS_RANK = {"ok": 0, "unknown": 1, "plan": 2, "due": 3, "overdue": 4}
+STATUS_RANK = {"unknown": 0, "ok": 1, "plan": 2, "review": 3, "due": 4, "overdue": 5}
 
 
 def arcsec_text(deg: float) -> str:
@@ -132,6 +132,7 @@ def test_axis_page_draws_expected_traces(tab, server):
         + (2 if history["fan"] else 0)
         + 1  # limit
         + (1 if history["adjustments"] else 0)
+        + (1 if any(history["readings"]["suspect"]) else 0)
     )
     data = page.evaluate(
         "document.getElementById('trend').data.map(t => ({name: t.name, n: t.x.length,"
@@ -142,7 +143,7 @@ def test_axis_page_draws_expected_traces(tab, server):
     assert page.locator("#trend .scatterlayer .trace").count() == expected
     # Outliers are hollow: as many "-open" symbols per method as the API flags.
     readings = history["readings"]
-    reading_traces = [t for t in data if t["method"] is not None]
+    reading_traces = [t for t in data if t["method"] not in (None, "suspect")]
     assert sorted(t["method"] for t in reading_traces) == methods
     for trace in reading_traces:
         method = trace["method"]
@@ -171,6 +172,45 @@ def test_axis_page_draws_expected_traces(tab, server):
     assert page.evaluate("document.getElementById('pos-trend').data[0].x.length") == len(runs)
     b_text = page.locator('[data-figure="B"]').inner_text()
     assert b_text == arcsec_text(runs[0]["figures"]["reversal_value_deg"])
+    assert tab.errors == []
+
+
+def test_suspect_readings_are_shown_awaiting_confirmation(tab, server, tmp_path):
+    # Issue case 2 on a new head: an established estimate, then a laser reading far above it.
+    response = server.api("POST", "/api/v1/heads", "admin", json={"serial": "DSH-0900"})
+    assert response.status_code == 201, response.text
+    base = "/api/v1/heads/DSH-0900/axes/C"
+    now = datetime.now(UTC)
+    rows = [
+        {
+            "measured_at": (now - timedelta(days=200 - 10 * i)).isoformat(),
+            "backlash_deg": 0.0020 + 0.000005 * 10 * i,
+            "method": "laser_interferometer",
+        }
+        for i in range(20)
+    ]
+    spike = {
+        "measured_at": (now - timedelta(hours=1)).isoformat(),
+        "backlash_deg": 0.0046,
+        "method": "laser_interferometer",
+    }
+    response = server.api("POST", f"{base}/backlash", "ingest", json={"measurements": rows})
+    assert response.json() == {"accepted": 20, "duplicates": 0, "suspect": [], "outliers": []}
+    response = server.api("POST", f"{base}/backlash", "ingest", json={"measurements": [spike]})
+    assert response.status_code == 201, response.text
+    assert response.json()["suspect"] == [0]
+    forecast = server.get(f"{base}/forecast")
+    assert forecast["status"] == "review" and forecast["n_suspects"] == 1
+    tab.open("/heads/DSH-0900/axes/C")
+    page = tab.page
+    names = page.evaluate("document.getElementById('trend').data.map(t => t.name)")
+    assert "suspect, awaiting confirmation" in names
+    note = page.locator("[data-testid=review-note]")
+    assert note.is_visible() and "await confirmation" in note.inner_text()
+    assert "wear accelerating: " in page.locator("#trend-note").inner_text()
+    page.screenshot(path=str(tmp_path / "axis-suspect.png"), full_page=True)
+    if os.environ.get("SHIMCAST_SUSPECT_SCREENSHOT"):
+        page.screenshot(path=os.environ["SHIMCAST_SUSPECT_SCREENSHOT"], full_page=True)
     assert tab.errors == []
 
 

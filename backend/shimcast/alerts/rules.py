@@ -17,6 +17,7 @@ RULE_SEVERITY = {
     "abnormal_jump": "major",
     "over_preload": "major",
     "stale_data": "warning",
+    "readings_disagree": "minor",
 }
 RULES = tuple(RULE_SEVERITY)
 ADJUSTMENT_FAMILY = ("adjustment_planned", "adjustment_due", "limit_exceeded")
@@ -198,6 +199,19 @@ def stale_allowed_days(median_interval_days: float | None, factor: float, min_da
     return max(factor * median_interval_days, min_days)
 
 
+def readings_disagree(facts: AxisFacts) -> Finding:
+    """Active while a suspect reading awaits confirmation (n_suspects > 0): the latest readings
+    disagree with the estimate, re-measure to confirm or refute them."""
+    if facts.summary.n_suspects <= 0:
+        return Finding(False, reason="no suspect reading")
+    return Finding(
+        True,
+        f"{facts.label}: {facts.summary.n_suspects} reading(s) disagree with the estimate, awaiting "
+        "confirmation: re-measure",
+        {"n_suspects": facts.summary.n_suspects},
+    )
+
+
 def stale_data(facts: AxisFacts, thresholds: Thresholds, now: datetime) -> Finding:
     if facts.summary.last_measured_at is None:
         return Finding(False, reason="never measured")
@@ -227,6 +241,7 @@ def evaluate(facts: AxisFacts, thresholds: Thresholds, now: datetime) -> dict[st
         "adjustment_due": adjustment_due(facts, thresholds.due_lead_days, now),
         "adjustment_planned": adjustment_planned(facts, thresholds.planned_lead_days, now),
         "abnormal_jump": abnormal_jump(facts, thresholds.jump_resolve_days, now),
+        "readings_disagree": readings_disagree(facts),
     }
     if facts.cadence_known or facts.summary.last_measured_at is None:
         findings["stale_data"] = stale_data(facts, thresholds, now)

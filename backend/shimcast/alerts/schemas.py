@@ -16,6 +16,7 @@ Rule = Literal[
     "abnormal_jump",
     "over_preload",
     "stale_data",
+    "readings_disagree",
 ]
 DeliveryStatus = Literal["pending", "delivered", "dead"]
 

@@ -61,6 +61,24 @@ def current_params(session: Session) -> estimation.FilterParams:
     return estimation.FilterParams.from_dict(tuning.params)
 
 
+def axis_params(session: Session, axis: Axis) -> estimation.FilterParams:
+    """The fleet's parameters with the growth prior of this axis's drive type (same lead and
+    wheel teeth): empirical Bayes over the other axes' stored growth estimates
+    (``estimation.fleet_growth_prior``)."""
+    growths = session.scalars(
+        select(AxisEstimate.growth_deg_per_day)
+        .join(Axis, Axis.id == AxisEstimate.axis_id)
+        .where(
+            Axis.id != axis.id,
+            Axis.lead_mm == axis.lead_mm,
+            Axis.wheel_teeth == axis.wheel_teeth,
+            AxisEstimate.growth_deg_per_day.is_not(None),
+            AxisEstimate.n_readings >= 5,
+        )
+    ).all()
+    return estimation.fleet_growth_prior(growths, current_params(session))
+
+
 def stored_state(row: AxisEstimate | None) -> estimation.AxisFilterState | None:
     if row is None or row.filter_state is None:
         return None

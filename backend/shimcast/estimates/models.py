@@ -32,6 +32,10 @@ class AxisEstimate(Base):
     due_p90: Mapped[datetime | None] = mapped_column(nullable=True)
     due_reason: Mapped[str | None] = mapped_column(String(32), nullable=True)
     last_step_at: Mapped[datetime | None] = mapped_column(nullable=True)
+    # Gated readings awaiting confirmation (status "review" while > 0) and the
+    # accelerating-wear model's probability ("wear accelerating"); both from the filter state.
+    n_suspects: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    accel_probability: Mapped[float | None] = mapped_column(Float, nullable=True)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
 
 

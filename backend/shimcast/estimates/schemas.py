@@ -25,6 +25,11 @@ class ForecastOut(BaseModel):
     due_reason: str | None = None
     thermal_deg_per_k: float | None = None
     n_readings: int
+    # Gated readings awaiting confirmation (status "review" while > 0, unless due/overdue).
+    n_suspects: int = 0
+    # Probability of the accelerating-wear model ("wear accelerating: 0.78") and its dg/dt.
+    accel_probability: float | None = None
+    accel_deg_per_day2: float | None = None
 
 
 class ShimOut(BaseModel):

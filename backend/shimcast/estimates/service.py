@@ -17,6 +17,7 @@ from shimcast.core import estimation
 from shimcast.database import utcnow
 from shimcast.estimates.adapters import (
     axis_events,
+    axis_params,
     current_params,
     forecast_for,
     from_day,
@@ -59,6 +60,7 @@ def summarise(
         "n_readings": n_readings,
         "last_step_at": from_day(state.last_step_day) if state is not None else None,
         "last_measured_at": last_measured_at,
+        "n_suspects": len(state.suspect_t_day) if state is not None else 0,
     }
     if forecast is None:
         return EstimateSummary(**common, due_reason="insufficient_data")
@@ -73,6 +75,7 @@ def summarise(
         due_p50=from_day(forecast.due_p50_day),
         due_p90=from_day(forecast.due_p90_day),
         due_reason=forecast.due_reason,
+        accel_probability=forecast.accel_probability,
     )
 
 
@@ -101,43 +104,56 @@ def rerun_axis(
     session: Session, axis: Axis, params: estimation.FilterParams | None = None
 ) -> EstimateSummary:
     """Replay the axis from its first reading and refresh its stored summary."""
-    params = params or current_params(session)
+    return _rerun(session, axis, params)[0]
+
+
+def _rerun(
+    session: Session,
+    axis: Axis,
+    params: estimation.FilterParams | None = None,
+    of: Sequence[estimation.Reading] = (),
+) -> tuple[EstimateSummary, list[str]]:
+    """``rerun_axis`` and the verdicts of the readings ``of`` (matched by time, value, method)."""
+    params = params or axis_params(session, axis)
     row = estimate_row(session, axis)  # lock first: no reading may commit between read and write
     readings_rows, adjustment_rows = axis_events(session, axis)
-    state = estimation.replay(
-        [to_reading(r) for r in readings_rows],
-        [to_adjustment(axis, a) for a in adjustment_rows],
-        params,
+    readings = [to_reading(r) for r in readings_rows]
+    state, verdicts = estimation.reading_verdicts(
+        readings, params, None, [to_adjustment(axis, a) for a in adjustment_rows]
     )
     row.last_measured_at = readings_rows[-1].measured_at if readings_rows else None
-    return _write_summary(row, axis, state, params)
+    by_reading = dict(zip(readings, verdicts, strict=True))
+    return _write_summary(row, axis, state, params), [by_reading.get(r, "used") for r in of]
 
 
 def ingest_readings(
     session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]
-) -> EstimateSummary:
-    """Step the filter through newly stored readings (a back-dated one re-runs the axis)."""
+) -> tuple[EstimateSummary, list[str]]:
+    """Step the filter through newly stored readings (a back-dated one re-runs the axis).
+
+    Returns the summary and what the filter made of each row, aligned with ``rows``: "used",
+    "suspect" (gated, awaiting confirmation) or "outlier" (``estimation.reading_verdicts``)."""
     if not rows:
-        return current_summary(session, axis)
+        return current_summary(session, axis), []
     with metrics.FILTER_UPDATE_SECONDS.time():
         return _ingest_readings(session, axis, rows)
 
 
 def _ingest_readings(
     session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]
-) -> EstimateSummary:
+) -> tuple[EstimateSummary, list[str]]:
     estimate = estimate_row(session, axis)
-    params = current_params(session)
     state = stored_state(estimate)
-    readings = sorted((to_reading(r) for r in rows), key=lambda r: r.t_day)
-    if state is not None and readings[0].t_day < state.t_day:
-        return rerun_axis(session, axis, params)
-    for reading in readings:
-        state = estimation.update(state, reading, params).state
+    readings = [to_reading(r) for r in rows]
+    if state is not None and min(r.t_day for r in readings) < state.t_day:
+        return _rerun(session, axis, None, readings)
+    # The fleet prior only matters for an axis's first reading: skip its query otherwise.
+    params = axis_params(session, axis) if state is None else current_params(session)
+    state, verdicts = estimation.reading_verdicts(readings, params, state)
     newest = max(r.measured_at for r in rows)
     if estimate.last_measured_at is None or newest > estimate.last_measured_at:
         estimate.last_measured_at = newest
-    return _write_summary(estimate, axis, state, params)
+    return _write_summary(estimate, axis, state, params), verdicts
 
 
 def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> EstimateSummary:
@@ -146,7 +162,7 @@ def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> Esti
     state = stored_state(estimate)
     adjustment = to_adjustment(axis, row)
     if state is not None and adjustment.t_day < state.t_day:
-        return rerun_axis(session, axis, params)
+        return rerun_axis(session, axis)
     state = estimation.apply_adjustment(state, adjustment, params)
     return _write_summary(estimate, axis, state, params)
 

@@ -23,6 +23,8 @@ class EstimateSummary:
     last_step_at: datetime | None = None
     last_measured_at: datetime | None = None
     n_readings: int = 0
+    n_suspects: int = 0  # gated readings awaiting confirmation (status "review")
+    accel_probability: float | None = None  # P(wear accelerates)
 
 
 SUMMARY_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(EstimateSummary))
@@ -37,4 +39,5 @@ def summary_of(row) -> EstimateSummary:
     values = {name: getattr(row, name) for name in SUMMARY_FIELDS}
     values["status"] = values["status"] or "unknown"
     values["n_readings"] = values["n_readings"] or 0
+    values["n_suspects"] = values["n_suspects"] or 0
     return EstimateSummary(**values)

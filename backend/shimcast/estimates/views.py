@@ -22,6 +22,7 @@ from shimcast.core.mechanics import (
 from shimcast.database import utcnow
 from shimcast.estimates.adapters import (
     axis_events,
+    axis_params,
     current_params,
     forecast_for,
     friction_track,
@@ -89,6 +90,9 @@ def _forecast_dict(axis: Axis, forecast, n_readings: int, now: datetime) -> dict
         "due_reason": forecast.due_reason,
         "thermal_deg_per_k": _finite_or_none(forecast.thermal_deg_per_k),
         "n_readings": n_readings,
+        "n_suspects": forecast.n_suspects,
+        "accel_probability": _finite_or_none(forecast.accel_probability),
+        "accel_deg_per_day2": _finite_or_none(forecast.accel_deg_per_day2),
     }
 
 
@@ -103,7 +107,7 @@ def _decimation_index(t_day, values, max_points: int):
 
 def history_view(session: Session, axis: Axis, max_points: int = 5000) -> dict:
     """Everything the axis trend draws, columnar, thinned to ``max_points`` per trace."""
-    params = current_params(session)
+    params = axis_params(session, axis)
     readings_rows, adjustment_rows = axis_events(session, axis)
     readings = [to_reading(r) for r in readings_rows]
     result = estimation.history(readings, [to_adjustment(axis, a) for a in adjustment_rows], params)
@@ -127,6 +131,7 @@ def history_view(session: Session, axis: Axis, max_points: int = 5000) -> dict:
             "method": column(result.method),
             "temperature_c": column(result.temperature_c),
             "outlier": column(bool(v) for v in result.outlier),
+            "suspect": column(bool(v) for v in result.suspect),
         },
         "filtered": {
             "t": times,
@@ -140,6 +145,7 @@ def history_view(session: Session, axis: Axis, max_points: int = 5000) -> dict:
             "growth_deg_per_day": column(result.smoothed_growth_deg_per_day.tolist()),
         },
         "steps": [from_day(t) for t in result.step_t_day],
+        "growth_changes": [from_day(t) for t in result.growth_change_t_day],
         "adjustments": [
             {
                 "performed_at": a.performed_at,

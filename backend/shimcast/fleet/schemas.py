@@ -78,7 +78,7 @@ class HeadPatch(StrictModel):
     site: Annotated[str, StringConstraints(max_length=200)] | None = None
 
 
-AxisStatus = Literal["unknown", "ok", "plan", "due", "overdue"]
+AxisStatus = Literal["unknown", "ok", "plan", "review", "due", "overdue"]
 
 
 class AxisSummary(OutModel):

@@ -9,6 +9,7 @@ from sqlalchemy.orm import Session, selectinload
 
 from shimcast.alerts.models import OPEN_STATUSES, Alert
 from shimcast.config import Settings
+from shimcast.core.estimation import STATUS_RANK
 from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, geometry_errors
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.estimates.models import AxisEstimate
@@ -18,9 +19,8 @@ from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
 
 SUMMARY = frozenset(SUMMARY_FIELDS)
 
-# Worst first; a head's status is its worst axis's. An axis nobody has measured yet is less
-# urgent than one planned for adjustment, but more than one known to be fine.
-STATUS_RANK = {"ok": 0, "unknown": 1, "plan": 2, "due": 3, "overdue": 4}
+# A head's status is its worst axis's, by the estimation core's order
+# (overdue > due > review > plan > ok > unknown).
 
 
 def worst_status(statuses) -> str:

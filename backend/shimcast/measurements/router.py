@@ -50,8 +50,7 @@ maintain = [Depends(require_scope("maintain"))]
 
 @router.post("/backlash", status_code=201, dependencies=ingest)
 def post_backlash(axis: AxisDep, body: BacklashBatch, session: SessionDep) -> BacklashAccepted:
-    accepted, duplicates = pipeline.add_backlash(session, axis, body.measurements)
-    return BacklashAccepted(accepted=accepted, duplicates=duplicates)
+    return BacklashAccepted(**pipeline.add_backlash(session, axis, body.measurements)._asdict())
 
 
 @router.get("/backlash", dependencies=read)

@@ -38,6 +38,9 @@ class BacklashBatch(StrictModel):
 class BacklashAccepted(OutModel):
     accepted: int
     duplicates: int
+    # Indices into the posted batch: readings the filter doubts, reported, never dropped.
+    suspect: list[int] = []  # out of the gate, awaiting confirmation by a later reading
+    outliers: list[int] = []  # out of the gate and refuted
 
 
 class BacklashOut(OutModel):
@@ -152,6 +155,8 @@ class EncoderSamplesAccepted(OutModel):
     samples: int
     reversals: int
     accepted_reversals: int
+    suspect: list[int] = []
+    outliers: list[int] = []
     readings: list[ReversalReadingOut]
     accepted: int
     duplicates: int

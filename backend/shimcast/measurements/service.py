@@ -7,7 +7,7 @@ them to the estimate stage and commits, so a bad batch stores nothing.
 import math
 from dataclasses import dataclass
 from datetime import UTC, datetime
-from typing import Annotated
+from typing import Annotated, NamedTuple
 
 from fastapi import Query
 from sqlalchemy import func, insert, select
@@ -78,15 +78,22 @@ def _insert_skipping_known_keys(session: Session):
     )
 
 
+class StoredBacklash(NamedTuple):
+    rows: list[BacklashMeasurement]  # the readings stored, for the estimate stage
+    duplicates: int
+    batch_index: list[int]  # each stored row's position in the posted batch
+
+
 def add_backlash(
     session: Session,
     axis: Axis,
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
-) -> tuple[list[BacklashMeasurement], int]:
+) -> StoredBacklash:
     """Store readings, skipping those whose idempotency ``key`` is already stored.
 
-    Returns the readings stored (for the estimate stage) and how many were duplicates.
+    Returns the readings stored, how many were duplicates and where the stored ones were in
+    the batch.
 
     The database decides what is a duplicate (ON CONFLICT DO NOTHING on the axis's keys), so a
     gateway's retries racing each other are counted as duplicates, never fail. ``spreads``
@@ -95,14 +102,15 @@ def add_backlash(
     now = utcnow()
     values: list[dict] = []
     keys_in_batch: set[str] = set()
-    for row, spread in zip(rows, spreads or [None] * len(rows), strict=True):
+    index_of: dict[int, int] = {}
+    for i, (row, spread) in enumerate(zip(rows, spreads or [None] * len(rows), strict=True)):
         if row.key is not None:
             if row.key in keys_in_batch:
                 continue
             keys_in_batch.add(row.key)
-        values.append(
-            {**row.model_dump(), "axis_id": axis.id, "spread_deg": spread, "created_at": now}
-        )
+        value = {**row.model_dump(), "axis_id": axis.id, "spread_deg": spread, "created_at": now}
+        index_of[id(value)] = i
+        values.append(value)
     keyed = [v for v in values if v["key"] is not None]
     fresh = [v for v in values if v["key"] is None]
     if fresh:
@@ -112,7 +120,11 @@ def add_backlash(
         stored = set(session.scalars(statement, keyed))
         fresh += [v for v in keyed if v["key"] in stored]
     metrics.count_on_commit(session, metrics.READINGS_INGESTED, len(fresh))
-    return [BacklashMeasurement(**v) for v in fresh], len(rows) - len(fresh)
+    return StoredBacklash(
+        [BacklashMeasurement(**v) for v in fresh],
+        len(rows) - len(fresh),
+        [index_of[id(v)] for v in fresh],
+    )
 
 
 def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:

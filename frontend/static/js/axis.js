@@ -77,6 +77,10 @@ function compareTraces(unitNow) {
   return traces;
 }
 
+function suspectAt(r, i) {
+  return Boolean(r.suspect && r.suspect[i]);
+}
+
 function trendFigure(h) {
   const u = U();
   const k = u.scale;
@@ -110,9 +114,21 @@ function trendFigure(h) {
         symbol: idx.map((i) => (r.outlier[i] ? `${style.symbol}-open` : style.symbol)),
         color: style.color, size: 7, line: { color: style.color, width: 1.2 },
       },
-      customdata: idx.map((i) => [r.outlier[i] ? ` · ${t("trend.outlier")}` : "",
+      customdata: idx.map((i) => [suspectAt(r, i) ? ` · ${t("trend.suspect")}`
+        : r.outlier[i] ? ` · ${t("trend.outlier")}` : "",
         r.temperature_c[i] === null ? "" : ` · ${num(r.temperature_c[i], 1)} °C`]),
       hovertemplate: `${esc(label)}<br>%{x|%d %b %Y %H:%M}: %{y:.4g}${u.label}%{customdata[1]}%{customdata[0]}<extra></extra>`,
+    });
+  }
+  const sIdx = [];
+  r.t.forEach((_, i) => suspectAt(r, i) && sIdx.push(i));
+  if (sIdx.length) {
+    // Drawn over the method markers: a reading the filter doubts is shown, never hidden.
+    traces.push({
+      type: "scatter", mode: "markers", name: t("trend.suspect"), meta: "suspect",
+      x: sIdx.map((i) => r.t[i]), y: sIdx.map((i) => r.backlash_deg[i] * k),
+      marker: { symbol: "circle-open-dot", size: 15, color: "#d9730d", line: { width: 2.5 } },
+      hovertemplate: `%{x|%d %b %Y %H:%M}: %{y:.4g}${u.label} · ${esc(t("trend.suspect_hover"))}<extra></extra>`,
     });
   }
   const f = h.fan;
@@ -197,8 +213,16 @@ async function drawTrend() {
   if (fc && !(fc.due && fc.due.p50) && state.axis.status !== "overdue") bits.push(t(dueReasonKey(fc.due_reason)));
   if (fc && fc.thermal_deg_per_k) bits.push(t("trend.thermal", { value: `${num(fc.thermal_deg_per_k * u.scale, 3)}${u.label}` }));
   if ((h.steps || []).length) bits.push(t("trend.steps", { n: h.steps.length }));
+  if ((h.growth_changes || []).length) bits.push(t("trend.growth_changes", { n: h.growth_changes.length }));
+  // "wear accelerating: 0.78": the accelerating-wear model's probability (its share of the paths).
+  if (fc && fc.accel_probability !== null && fc.accel_probability !== undefined) {
+    bits.push(t("trend.accel", { p: num(fc.accel_probability, 2) }));
+  }
   bits.push(t("trend.legend_note"));
   document.getElementById("trend-note").textContent = bits.join(" · ");
+  const review = document.getElementById("review-note");
+  review.textContent = fc && fc.n_suspects ? t("trend.review_note", { n: fc.n_suspects }) : "";
+  review.hidden = !review.textContent;
   for (const b of document.querySelectorAll("[data-range]")) {
     b.setAttribute("aria-pressed", String(b.dataset.range === state.range));
   }

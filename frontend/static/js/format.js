@@ -141,11 +141,13 @@ export function fmtRelative(value, now = Date.now()) {
   return fmts().relative.format(Math.round(days / DAYS_PER_MONTH), "month");
 }
 
-export const STATUSES = ["overdue", "due", "plan", "ok", "unknown"];
-export const STATUS_RANK = { ok: 0, unknown: 1, plan: 2, due: 3, overdue: 4 };
+// Worst first, as the API ranks them (overdue > due > review > plan > ok > unknown).
+export const STATUSES = ["overdue", "due", "review", "plan", "ok", "unknown"];
+export const STATUS_RANK = { unknown: 0, ok: 1, plan: 2, review: 3, due: 4, overdue: 5 };
 export const STATUS_COLOR = {
   ok: "#2e7d4f",
   plan: "#c9a400",
+  review: "#7d4fa8",
   due: "#d9730d",
   overdue: "#b3261e",
   unknown: "#8d9aab",

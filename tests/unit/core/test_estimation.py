@@ -177,12 +177,20 @@ def test_forecast_uncertainty_widens_with_noise():
 
 
 def test_status_rules():
-    def fc(b, p10, p50):
-        return Forecast(100.0, b, 1e-5, 1e-5, 1e-6, 0.005, p10, p50, None, None, None)
+    def fc(b, p10, p50, n_suspects=0):
+        return Forecast(
+            100.0, b, 1e-5, 1e-5, 1e-6, 0.005, p10, p50, None, None, None, n_suspects=n_suspects
+        )
 
     assert axis_status(None, 10, 100.0) == "unknown"
-    assert axis_status(fc(0.001, 500.0, 600.0), 2, 100.0) == "unknown"
+    assert axis_status(fc(0.001, 500.0, 600.0), 1, 100.0) == "unknown"
+    assert axis_status(fc(0.001, 500.0, 600.0), 2, 100.0) == "ok"
     assert axis_status(fc(0.001, 500.0, 600.0), 3, 100.0) == "ok"
+    # A suspect reading awaiting confirmation: never ok; review ranks between plan and due.
+    assert axis_status(fc(0.001, 500.0, 600.0, 1), 3, 100.0) == "review"
+    assert axis_status(fc(0.004, 125.0, 160.0, 1), 3, 100.0) == "review"
+    assert axis_status(fc(0.0049, 101.0, 106.0, 2), 3, 100.0) == "due"
+    assert axis_status(fc(0.0051, 100.0, 100.0, 1), 3, 100.0) == "overdue"
     assert axis_status(fc(0.004, 125.0, 160.0), 3, 100.0) == "plan"
     assert axis_status(fc(0.0049, 101.0, 106.0), 3, 100.0) == "due"
     assert axis_status(fc(0.0051, 100.0, 100.0), 3, 100.0) == "overdue"

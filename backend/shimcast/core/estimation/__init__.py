@@ -3,7 +3,7 @@
 Pure functions on numbers and dataclasses (no web or database imports).  Time is float days.
 """
 
-from .forecast import Forecast, axis_status, forecast
+from .forecast import STATUS_RANK, Forecast, axis_status, forecast
 from .friction import (
     DailyFriction,
     FrictionRise,
@@ -22,6 +22,7 @@ from .kalman import (
     history,
     merge_events,
     process_noise,
+    reading_verdicts,
     replay,
     replay_with_likelihood,
     smooth_segment,
@@ -35,6 +36,7 @@ from .params import (
     REFERENCE_TEMPERATURE_C,
     FilterParams,
 )
+from .prior import fleet_growth_prior
 from .shim import ShimSensitivity, fit_shim_sensitivity
 from .tuning import fit_params, fleet_log_likelihood
 
@@ -43,6 +45,7 @@ __all__ = [
     "DEFAULT_PARAMS",
     "METHODS",
     "REFERENCE_TEMPERATURE_C",
+    "STATUS_RANK",
     "Adjustment",
     "AxisFilterState",
     "AxisHistory",
@@ -59,12 +62,14 @@ __all__ = [
     "daily_friction_features",
     "fit_params",
     "fit_shim_sensitivity",
+    "fleet_growth_prior",
     "fleet_log_likelihood",
     "forecast",
     "friction_rise_after",
     "history",
     "merge_events",
     "process_noise",
+    "reading_verdicts",
     "replay",
     "replay_with_likelihood",
     "smooth_segment",

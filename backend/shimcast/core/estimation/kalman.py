@@ -25,6 +25,7 @@ from filterpy.kalman import KalmanFilter, rts_smoother
 from .params import REFERENCE_TEMPERATURE_C, FilterParams
 
 DIM_X = 3
+DIM_A = 4  # accelerating-wear model: [b, g, k, a]
 _LOG_2PI = math.log(2.0 * math.pi)
 # filterpy's predict/update rebind (never mutate) their arrays, so a shallow copy of one
 # template filter is an independent filter and saves the constructor's cost per reading.
@@ -67,6 +68,7 @@ class StepCandidate:
     xs: list[np.ndarray]
     Ps: list[np.ndarray]
     llr: float = 0.0
+    kind: str = "step"  # "step": the level stepped; "growth": the growth changed
 
     @property
     def start_day(self) -> float:
@@ -78,6 +80,7 @@ class StepCandidate:
             "xs": [[float(v) for v in x[:, 0]] for x in self.xs],
             "Ps": [[[float(v) for v in row] for row in P] for P in self.Ps],
             "llr": float(self.llr),
+            "kind": self.kind,
         }
 
     @classmethod
@@ -87,12 +90,20 @@ class StepCandidate:
             xs=[np.array(x, dtype=float).reshape(DIM_X, 1) for x in data["xs"]],
             Ps=[np.array(P, dtype=float).reshape(DIM_X, DIM_X) for P in data["Ps"]],
             llr=float(data["llr"]),
+            kind=str(data.get("kind", "step")),
         )
 
 
 @dataclass
 class AxisFilterState:
-    """Everything needed to continue the filter with the next reading in O(1)."""
+    """Everything needed to continue the filter with the next reading in O(1).
+
+    ``step_candidate`` / ``growth_candidate``: the pending "level stepped" / "growth changed"
+    hypotheses (opened together at a suspect reading).  ``accel_x``/``accel_P``: the
+    accelerating-wear model (state [b, g, k, a], a = dg/dt) run beside the steady filter on the
+    same readings as an interacting-multiple-model member; ``accel_probability`` its posterior
+    model probability.
+    """
 
     x: np.ndarray  # (3, 1)
     P: np.ndarray  # (3, 3)
@@ -105,6 +116,12 @@ class AxisFilterState:
     segment_start_day: float = 0.0
     last_step_day: float | None = None
     step_candidate: StepCandidate | None = None
+    growth_candidate: StepCandidate | None = None
+    n_growth_changes: int = 0
+    last_growth_change_day: float | None = None
+    accel_x: np.ndarray | None = None
+    accel_P: np.ndarray | None = None
+    accel_probability: float = 0.0
 
     @property
     def backlash_deg(self) -> float:
@@ -118,11 +135,26 @@ class AxisFilterState:
     def thermal_deg_per_k(self) -> float:
         return float(self.x[2, 0])
 
+    @property
+    def candidates(self) -> list[StepCandidate]:
+        return [c for c in (self.step_candidate, self.growth_candidate) if c is not None]
+
+    @property
+    def suspect_t_day(self) -> list[float]:
+        """Times of the gated readings that a pending hypothesis may still confirm."""
+        days = {e["t_day"] for c in self.candidates for e in c.readings if e["outlier"]}
+        return sorted(days)
+
     def copy(self) -> AxisFilterState:
         return AxisFilterState.from_dict(self.to_dict())
 
     def to_dict(self) -> dict[str, Any]:
-        cand = self.step_candidate
+        def cand(c: StepCandidate | None):
+            return None if c is None else c.to_dict()
+
+        def opt(v: float | None):
+            return None if v is None else float(v)
+
         return {
             "x": [float(v) for v in self.x[:, 0]],
             "P": [[float(v) for v in row] for row in self.P],
@@ -133,14 +165,29 @@ class AxisFilterState:
             "n_steps": int(self.n_steps),
             "n_adjustments": int(self.n_adjustments),
             "segment_start_day": float(self.segment_start_day),
-            "last_step_day": None if self.last_step_day is None else float(self.last_step_day),
-            "step_candidate": None if cand is None else cand.to_dict(),
+            "last_step_day": opt(self.last_step_day),
+            "step_candidate": cand(self.step_candidate),
+            "growth_candidate": cand(self.growth_candidate),
+            "n_growth_changes": int(self.n_growth_changes),
+            "last_growth_change_day": opt(self.last_growth_change_day),
+            "accel_x": None if self.accel_x is None else [float(v) for v in self.accel_x[:, 0]],
+            "accel_P": None
+            if self.accel_P is None
+            else [[float(v) for v in row] for row in self.accel_P],
+            "accel_probability": float(self.accel_probability),
         }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> AxisFilterState:
         # States stored before the likelihood-ratio detector carry a "pending" run: not used.
-        cand = data.get("step_candidate")
+        def cand(key: str):
+            c = data.get(key)
+            return None if c is None else StepCandidate.from_dict(c)
+
+        def opt(key: str):
+            return None if data.get(key) is None else float(data[key])
+
+        accel_x, accel_P = data.get("accel_x"), data.get("accel_P")
         return cls(
             x=np.array(data["x"], dtype=float).reshape(DIM_X, 1),
             P=np.array(data["P"], dtype=float).reshape(DIM_X, DIM_X),
@@ -151,24 +198,33 @@ class AxisFilterState:
             n_steps=int(data.get("n_steps", 0)),
             n_adjustments=int(data.get("n_adjustments", 0)),
             segment_start_day=float(data.get("segment_start_day", data["t_day"])),
-            last_step_day=(
-                None if data.get("last_step_day") is None else float(data["last_step_day"])
-            ),
-            step_candidate=None if cand is None else StepCandidate.from_dict(cand),
+            last_step_day=opt("last_step_day"),
+            step_candidate=cand("step_candidate"),
+            growth_candidate=cand("growth_candidate"),
+            n_growth_changes=int(data.get("n_growth_changes", 0)),
+            last_growth_change_day=opt("last_growth_change_day"),
+            accel_x=None if accel_x is None else np.array(accel_x, dtype=float).reshape(DIM_A, 1),
+            accel_P=None
+            if accel_P is None
+            else np.array(accel_P, dtype=float).reshape(DIM_A, DIM_A),
+            accel_probability=float(data.get("accel_probability", 0.0)),
         )
 
 
 @dataclass
 class UpdateResult:
     state: AxisFilterState
-    outlier: bool
-    step_detected: bool
+    outlier: bool  # out of the gate: not used by the filter (suspect while a hypothesis is open)
+    step_detected: bool  # a hypothesis (level step or growth change) was confirmed
     nis: float
     # Innovation log-likelihood of this reading, Huberised: -0.5*(log(2*pi*S) + min(nis, gate)).
     log_likelihood: float = 0.0
-    # On a step: (t_day, x, P) filtered posteriors of the candidate's readings in the new segment
-    # (level re-initialised at the first one), oldest first; the last one equals ``state``.
+    # On a confirmation: (t_day, x, P) filtered posteriors of the candidate's readings (oldest
+    # first; a step re-initialises the level at the first one); the last one equals ``state``.
     refiltered: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
+    change_kind: str | None = None  # "step" or "growth" when step_detected
+    # Suspects refuted by this reading (their hypotheses were dropped): now plain outliers.
+    refuted_t_day: list[float] = field(default_factory=list)
 
 
 def transition(dt_day: float) -> np.ndarray:
@@ -178,9 +234,11 @@ def transition(dt_day: float) -> np.ndarray:
     return F
 
 
-def process_noise(dt_day: float, params: FilterParams) -> np.ndarray:
-    """Q(dt) = q [[dt^3/3, dt^2/2], [dt^2/2, dt]] (white-noise acceleration), plus q_k dt on k."""
-    q = params.q_deg2_per_day3
+def process_noise(dt_day: float, params: FilterParams, q_scale: float = 1.0) -> np.ndarray:
+    """Q(dt) = q [[dt^3/3, dt^2/2], [dt^2/2, dt]] (white-noise acceleration), plus q_k dt on k.
+
+    ``q_scale`` multiplies q."""
+    q = params.q_deg2_per_day3 * q_scale
     Q = np.zeros((DIM_X, DIM_X))
     Q[0, 0] = q * dt_day**3 / 3.0
     Q[0, 1] = Q[1, 0] = q * dt_day**2 / 2.0
@@ -206,14 +264,14 @@ def _symmetrise(P: np.ndarray) -> np.ndarray:
     return 0.5 * (P + P.T)
 
 
-def _predict(x: np.ndarray, P: np.ndarray, dt: float, params: FilterParams):
+def _predict(x: np.ndarray, P: np.ndarray, dt: float, params: FilterParams, q_scale: float = 1.0):
     if dt <= 0.0:
         return x.copy(), P.copy()
     kf = _new_kf()
     kf.x = x.copy()
     kf.P = P.copy()
     kf.F = transition(dt)
-    kf.Q = process_noise(dt, params)
+    kf.Q = process_noise(dt, params, q_scale)
     kf.predict()
     return kf.x.copy(), _symmetrise(kf.P)
 
@@ -267,29 +325,181 @@ def initial_state(reading: Reading, params: FilterParams) -> AxisFilterState:
         reading.t_day, reading.backlash_deg, _dtemp_k(reading), r, *_prior_gk(params)
     )
     return AxisFilterState(
-        x=x, P=P, t_day=reading.t_day, n_readings=1, n_used=1, segment_start_day=reading.t_day
+        x=x,
+        P=P,
+        t_day=reading.t_day,
+        n_readings=1,
+        n_used=1,
+        segment_start_day=reading.t_day,
+        accel_x=_augment(x),
+        accel_P=_augment_P(P, params),
+        accel_probability=params.accel_stationary_probability,
     )
+
+
+def _log_density(S: float, nis: float, gate: float) -> float:
+    """Huberised Gaussian log density of an innovation: -1/2 (log(2 pi S) + min(nis, gate))."""
+    return -0.5 * (_LOG_2PI + math.log(S) + min(nis, gate))
+
+
+def _augment(x: np.ndarray) -> np.ndarray:
+    """[b, g, k] -> [b, g, k, a = 0]."""
+    return np.vstack([x, [[0.0]]])
+
+
+def _augment_P(P: np.ndarray, params: FilterParams) -> np.ndarray:
+    """P of [b, g, k] with an independent a ~ N(0, sigma_a^2) appended."""
+    out = np.zeros((DIM_A, DIM_A))
+    out[:DIM_X, :DIM_X] = P
+    out[3, 3] = params.accel_prior_sigma_deg_per_day2**2
+    return out
+
+
+def accel_transition(dt_day: float) -> np.ndarray:
+    """F of [b, g, k, a]: b += g dt + a dt^2/2, g += a dt."""
+    F = np.eye(DIM_A)
+    F[0, 1] = dt_day
+    F[0, 3] = dt_day * dt_day / 2.0
+    F[1, 3] = dt_day
+    return F
+
+
+def accel_process_noise(dt_day: float, params: FilterParams) -> np.ndarray:
+    """The steady Q(dt) on [b, g, k] plus white jerk of intensity q_j on (b, g, a):
+    q_j [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]]."""
+    Q = np.zeros((DIM_A, DIM_A))
+    Q[:DIM_X, :DIM_X] = process_noise(dt_day, params)
+    qj, d = params.accel_q_deg2_per_day5, dt_day
+    idx = (0, 1, 3)
+    block = qj * np.array(
+        [
+            [d**5 / 20.0, d**4 / 8.0, d**3 / 6.0],
+            [d**4 / 8.0, d**3 / 3.0, d**2 / 2.0],
+            [d**3 / 6.0, d**2 / 2.0, d],
+        ]
+    )
+    Q[np.ix_(idx, idx)] += block
+    return Q
+
+
+def _accel_predict(x: np.ndarray, P: np.ndarray, dt: float, params: FilterParams):
+    if dt <= 0.0:
+        return x.copy(), P.copy()
+    F = accel_transition(dt)
+    P = F @ P @ F.T + accel_process_noise(dt, params)
+    return F @ x, 0.5 * (P + P.T)
+
+
+def _accel_update(x: np.ndarray, P: np.ndarray, z: float, dtemp: float, r: float):
+    """Measurement update (Joseph form) with H = [1, 0, dT, 0]."""
+    H = np.array([[1.0, 0.0, dtemp, 0.0]])
+    S = float((H @ P @ H.T)[0, 0]) + r
+    K = P @ H.T / S
+    x = x + K * (z - float((H @ x)[0, 0]))
+    A = np.eye(DIM_A) - K @ H
+    P = A @ P @ A.T + r * (K @ K.T)
+    return x, 0.5 * (P + P.T)
+
+
+def _accel_model_step(
+    state: AxisFilterState, new: AxisFilterState, reading: Reading, ll_steady: float, params
+) -> None:
+    """Advance the accelerating-wear model and its probability mu, an interacting multiple model
+    whose steady member is the filter itself (which does not mix, so the tuning likelihood stays
+    that of one filter).  With p_e / p_l the switching probabilities steady -> accelerating /
+    back, and the steady state augmented by a ~ N(0, sigma_a^2):
+
+        mu- = mu (1 - p_l) + (1 - mu) p_e,   w = mu (1 - p_l) / mu-,
+        x0 = w x_a + (1 - w) x_s,  P0 = sum_j w_j (P_j + (x_j - x0)(x_j - x0)'),
+
+    then predict x0, P0 with F_a(dt), Q_a(dt), and
+
+        mu+ = mu- L_a / (mu- L_a + (1 - mu-) L_s),
+
+    L the Huberised predictive densities of the reading under each model.  The accelerating
+    member uses the reading when it falls inside its own gate."""
+    sx, sP = _augment(state.x), _augment_P(state.P, params)
+    ax = sx if state.accel_x is None else state.accel_x
+    aP = sP if state.accel_P is None else state.accel_P
+    mu = state.accel_probability
+    stay = mu * (1.0 - params.accel_leave_probability)
+    mu = stay + (1.0 - mu) * params.accel_enter_probability
+    w = stay / mu
+    x0 = w * ax + (1.0 - w) * sx
+    da, ds = ax - x0, sx - x0
+    P0 = w * (aP + da @ da.T) + (1.0 - w) * (sP + ds @ ds.T)
+    r = params.measurement_variance(reading.method)
+    dtemp = _dtemp_k(reading)
+    z = float(reading.backlash_deg)
+    ax, aP = _accel_predict(x0, P0, reading.t_day - state.t_day, params)
+    H = np.array([[1.0, 0.0, dtemp, 0.0]])
+    ya = z - float((H @ ax)[0, 0])
+    Sa = float((H @ aP @ H.T)[0, 0]) + r
+    nis_a = ya * ya / Sa
+    gate = params.gate_nis
+    d = _log_density(Sa, nis_a, gate) - ll_steady  # log L_a - log L_s
+    if d > 0:
+        mu = mu / (mu + (1.0 - mu) * math.exp(-d))
+    else:
+        e = math.exp(d)
+        mu = mu * e / (mu * e + (1.0 - mu))
+    if nis_a <= gate:
+        ax, aP = _accel_update(ax, aP, z, dtemp, r)
+    new.accel_x, new.accel_P = ax, aP
+    # Bounded away from 0 and 1 so either model can win back within a few readings.
+    new.accel_probability = min(max(mu, 1e-6), 1.0 - 1e-6)
+
+
+def _open_candidates(
+    state: AxisFilterState,
+    x: np.ndarray,
+    P: np.ndarray,
+    entry: dict[str, float],
+    S: float,
+    nis: float,
+    params: FilterParams,
+) -> list[StepCandidate]:
+    """At a suspect reading: "the level stepped here" and "the growth changed at the last
+    reading before it" (Δg ~ N(0, σ_Δg²) added at state.t_day: P⁻ + σ_Δg² v vᵀ, v = [dt, 1, 0]);
+    the latter opens only if the reading falls inside its gate, its llr starts with the
+    reading's log density ratio."""
+    t, z, dtemp, r = entry["t_day"], entry["z"], entry["dtemp_k"], entry["r"]
+    xs, Ps = _init_level(t, z, dtemp, r, x[1:, 0].copy(), P[1:, 1:].copy())
+    out = [StepCandidate(readings=[entry], xs=[xs], Ps=[Ps], kind="step")]
+    v = np.array([[t - state.t_day], [1.0], [0.0]])
+    Pg = P + params.growth_change_sigma_deg_per_day**2 * (v @ v.T)
+    yg, Sg = _innovation(x, Pg, z, dtemp, r)
+    nis_g = yg * yg / Sg
+    gate = params.gate_nis
+    if nis_g <= gate:
+        llr = 0.5 * (math.log(S) + min(nis, gate) - math.log(Sg) - nis_g)
+        if llr >= params.step_llr_floor:
+            xg, Pg = _kf_update(x, Pg, z, dtemp, r)
+            out.append(StepCandidate(readings=[entry], xs=[xg], Ps=[Pg], llr=llr, kind="growth"))
+    return out
 
 
 def update(state: AxisFilterState | None, reading: Reading, params: FilterParams) -> UpdateResult:
     """One reading: predict to reading.t_day, gate on NIS = y^2/S (S = H P H' + R), update.
 
-    A reading with NIS > chi2_1(p_gate) is an outlier (reported, not used by the filter).
+    A reading with NIS > chi2_1(p_gate) is not used by the filter: it is *suspect* while a
+    hypothesis opened at it is pending, an outlier once every hypothesis is refuted.
 
-    Steps (damage) by a likelihood-ratio test.  An outlier with no candidate pending opens the
-    hypothesis "the level stepped at this reading": a second filter whose level restarts from
-    the reading (flat prior on b, (g, k) and their covariance from the no-step prediction).  Every
-    later reading, in gate or not, updates both filters and adds to the log-likelihood ratio
+    Changes by likelihood-ratio tests.  A suspect with no hypothesis pending opens two: "the
+    level stepped at this reading" (a filter whose level restarts from the reading: flat prior on
+    b, (g, k) from the no-change prediction) and "the growth changed just before it" (the
+    prediction with σ_Δg² more growth variance).  Every later reading, in gate or not, updates
+    each and adds to its log-likelihood ratio against the no-change filter
 
         llr += log N(y_c; 0, S_c) - log N_H(y; 0, S)
              = 1/2 [log S + min(y^2/S, gate) - log S_c - y_c^2/S_c],
 
-    with the no-step density Huberised at the gate (it allows gross errors, as the tuning
-    likelihood does) and the candidate's not.  Then llr >= step_llr_threshold: the step is
-    confirmed and the candidate's filter becomes the state (its readings are the new segment's
-    first ones).  A reading outside the candidate's own gate (y_c^2/S_c > gate), llr <
-    step_llr_floor, or step_max_readings readings without a decision drop the candidate; an
-    outlier that finds no candidate left opens a new one.
+    the no-change density Huberised at the gate (gross errors allowed, as in the tuning
+    likelihood).  The hypothesis with the larger llr is confirmed (it becomes the state) when
+    its llr >= step_llr_threshold, or at once when this reading is the second consecutive
+    suspect on the same side of the estimate.  A reading outside a hypothesis's own gate,
+    llr < step_llr_floor, or step_max_readings readings without a decision drop it; when all
+    are dropped their suspects become outliers and a suspect opens new ones.
     """
     if state is None:
         return UpdateResult(
@@ -307,7 +517,7 @@ def update(state: AxisFilterState | None, reading: Reading, params: FilterParams
     y, S = _innovation(x, P, z, dtemp, r)
     nis = y * y / S
     gate = params.gate_nis
-    loglik = -0.5 * (_LOG_2PI + math.log(S) + min(nis, gate))
+    loglik = _log_density(S, nis, gate)
     outlier = nis > gate
     new = AxisFilterState(
         x=x,
@@ -320,16 +530,29 @@ def update(state: AxisFilterState | None, reading: Reading, params: FilterParams
         n_adjustments=state.n_adjustments,
         segment_start_day=state.segment_start_day,
         last_step_day=state.last_step_day,
+        n_growth_changes=state.n_growth_changes,
+        last_growth_change_day=state.last_growth_change_day,
     )
+    _accel_model_step(state, new, reading, loglik, params)
     if outlier:
         new.n_outliers += 1
     else:
         new.x, new.P = _kf_update(x, P, z, dtemp, r)
         new.n_used += 1
-    entry = {"t_day": reading.t_day, "z": z, "dtemp_k": dtemp, "r": r, "outlier": float(outlier)}
+    side = (1.0 if y > 0 else -1.0) if outlier else 0.0
+    entry = {
+        "t_day": reading.t_day,
+        "z": z,
+        "dtemp_k": dtemp,
+        "r": r,
+        "outlier": float(outlier),
+        "side": side,
+    }
 
-    cand = state.step_candidate
-    if cand is not None:
+    old = state.candidates
+    prev_side = old[0].readings[-1].get("side", 0.0) if old else 0.0
+    alive: list[StepCandidate] = []
+    for cand in old:
         xc, Pc = _predict(
             cand.xs[-1], cand.Ps[-1], reading.t_day - cand.readings[-1]["t_day"], params
         )
@@ -337,37 +560,61 @@ def update(state: AxisFilterState | None, reading: Reading, params: FilterParams
         nis_c = yc * yc / Sc
         llr = cand.llr + 0.5 * (math.log(S) + min(nis, gate) - math.log(Sc) - nis_c)
         if nis_c > gate or llr < params.step_llr_floor:
-            cand = None
-        else:
-            xc, Pc = _kf_update(xc, Pc, z, dtemp, r)
-            cand = StepCandidate(
-                readings=[*cand.readings, entry], xs=[*cand.xs, xc], Ps=[*cand.Ps, Pc], llr=llr
+            continue
+        xc, Pc = _kf_update(xc, Pc, z, dtemp, r)
+        alive.append(
+            StepCandidate(
+                readings=[*cand.readings, entry],
+                xs=[*cand.xs, xc],
+                Ps=[*cand.Ps, Pc],
+                llr=llr,
+                kind=cand.kind,
             )
-            if llr >= params.step_llr_threshold:
-                return _confirm_step(new, cand, nis, loglik)
-            if len(cand.readings) >= params.step_max_readings:
-                cand = None
-    if cand is None and nis > params.step_open_nis:
-        xc, Pc = _init_level(reading.t_day, z, dtemp, r, x[1:, 0].copy(), P[1:, 1:].copy())
-        cand = StepCandidate(readings=[entry], xs=[xc], Ps=[Pc])
-    new.step_candidate = cand
+        )
+    if alive:
+        best = max(alive, key=lambda c: c.llr)
+        if best.llr >= params.step_llr_threshold or (side != 0.0 and side == prev_side):
+            return _confirm_change(new, best, nis, loglik, params)
+        alive = [c for c in alive if len(c.readings) < params.step_max_readings]
+    if not alive and nis > params.step_open_nis:
+        alive = _open_candidates(state, x, P, entry, S, nis, params)
+    new.step_candidate = next((c for c in alive if c.kind == "step"), None)
+    new.growth_candidate = next((c for c in alive if c.kind == "growth"), None)
+    still = set(new.suspect_t_day)
+    refuted = [t for t in state.suspect_t_day if t not in still]
     return UpdateResult(
-        state=new, outlier=outlier, step_detected=False, nis=nis, log_likelihood=loglik
+        state=new,
+        outlier=outlier,
+        step_detected=False,
+        nis=nis,
+        log_likelihood=loglik,
+        refuted_t_day=refuted,
     )
 
 
-def _confirm_step(
-    new: AxisFilterState, cand: StepCandidate, nis: float, loglik: float
+def _confirm_change(
+    new: AxisFilterState, cand: StepCandidate, nis: float, loglik: float, params: FilterParams
 ) -> UpdateResult:
-    """The candidate's filter becomes the state; its gated readings count as used."""
+    """The hypothesis's filter becomes the state; its gated readings count as used."""
     n_gated = sum(1 for e in cand.readings if e["outlier"])
     new.x, new.P = cand.xs[-1].copy(), cand.Ps[-1].copy()
     new.n_outliers -= n_gated
     new.n_used += n_gated
-    new.n_steps += 1
-    new.last_step_day = cand.start_day
+    if cand.kind == "step":
+        new.n_steps += 1
+        new.last_step_day = cand.start_day
+    else:
+        new.n_growth_changes += 1
+        new.last_growth_change_day = cand.start_day
+    # The accelerating model gated the same readings: it restarts from the confirmed (b, g, k),
+    # keeping its acceleration estimate (a change of level or rate says nothing against it).
+    accel_x, accel_P = _augment(new.x), _augment_P(new.P, params)
+    if new.accel_x is not None:
+        accel_x[3, 0] = new.accel_x[3, 0]
+        accel_P[3, 3] = new.accel_P[3, 3]
+    new.accel_x, new.accel_P = accel_x, accel_P
     new.segment_start_day = cand.start_day
-    new.step_candidate = None
+    new.step_candidate = new.growth_candidate = None
     refiltered = [
         (e["t_day"], xr.copy(), Pr.copy())
         for e, xr, Pr in zip(cand.readings, cand.xs, cand.Ps, strict=True)
@@ -379,7 +626,21 @@ def _confirm_step(
         nis=nis,
         log_likelihood=loglik,
         refiltered=refiltered,
+        change_kind=cand.kind,
     )
+
+
+def _reset_level(x: np.ndarray, P: np.ndarray, adj: Adjustment, params: FilterParams) -> None:
+    """In place: the level after a shim change (see apply_adjustment)."""
+    after = adj.backlash_after_deg
+    if after is not None:
+        x[0, 0] = after
+        P[0, :] = 0.0
+        P[:, 0] = 0.0
+        P[0, 0] = params.adjust_after_sigma_deg**2
+    else:
+        x[0, 0] -= adj.removed_deg
+        P[0, 0] += (params.adjust_removed_rel_sigma * adj.removed_deg) ** 2
 
 
 def apply_adjustment(
@@ -390,6 +651,8 @@ def apply_adjustment(
     With backlash_after_deg: b = after, var b = sigma_after^2, cross-covariances of b zeroed.
     Otherwise: b = b_prior - removed, var b = P_bb + (rel_sigma * removed)^2 (cross-cov kept).
     Without a state, an adjustment with a measured after-value starts one (growth from prior).
+    Pending hypotheses are dropped (their suspects become outliers); the accelerating model's
+    level is reset the same way.
     """
     if not math.isfinite(adj.t_day) or not math.isfinite(adj.removed_deg):
         raise ValueError("adjustment t_day and removed_deg must be finite")
@@ -402,19 +665,24 @@ def apply_adjustment(
         mean, cov = _prior_gk(params)
         x, P = _init_level(adj.t_day, after, 0.0, params.adjust_after_sigma_deg**2, mean, cov)
         return AxisFilterState(
-            x=x, P=P, t_day=adj.t_day, n_adjustments=1, segment_start_day=adj.t_day
+            x=x,
+            P=P,
+            t_day=adj.t_day,
+            n_adjustments=1,
+            segment_start_day=adj.t_day,
+            accel_x=_augment(x),
+            accel_P=_augment_P(P, params),
+            accel_probability=params.accel_stationary_probability,
         )
     if adj.t_day < state.t_day:
         raise ValueError(f"adjustment at {adj.t_day} is older than the state ({state.t_day})")
-    x, P = _predict(state.x, state.P, adj.t_day - state.t_day, params)
-    if after is not None:
-        x[0, 0] = after
-        P[0, :] = 0.0
-        P[:, 0] = 0.0
-        P[0, 0] = params.adjust_after_sigma_deg**2
-    else:
-        x[0, 0] -= adj.removed_deg
-        P[0, 0] += (params.adjust_removed_rel_sigma * adj.removed_deg) ** 2
+    dt = adj.t_day - state.t_day
+    x, P = _predict(state.x, state.P, dt, params)
+    _reset_level(x, P, adj, params)
+    fx = _augment(state.x) if state.accel_x is None else state.accel_x
+    fP = _augment_P(state.P, params) if state.accel_P is None else state.accel_P
+    fx, fP = _accel_predict(fx, fP, dt, params)
+    _reset_level(fx, fP, adj, params)
     return AxisFilterState(
         x=x,
         P=P,
@@ -426,6 +694,11 @@ def apply_adjustment(
         n_adjustments=state.n_adjustments + 1,
         segment_start_day=adj.t_day,
         last_step_day=state.last_step_day,
+        n_growth_changes=state.n_growth_changes,
+        last_growth_change_day=state.last_growth_change_day,
+        accel_x=fx,
+        accel_P=fP,
+        accel_probability=state.accel_probability,
     )
 
 
@@ -483,6 +756,9 @@ class AxisHistory:
     step_t_day: list[float]
     adjustment_t_day: list[float]
     state: AxisFilterState | None
+    # Gated readings a pending hypothesis may still confirm (awaiting confirmation).
+    suspect: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    growth_change_t_day: list[float] = field(default_factory=list)
 
 
 def smooth_segment(
@@ -516,6 +792,7 @@ def history(
     rec_x: list[np.ndarray] = []
     rec_P: list[np.ndarray] = []
     steps: list[float] = []
+    growth_changes: list[float] = []
     adj_t: list[float] = []
     segment = 0
     state: AxisFilterState | None = None
@@ -547,7 +824,7 @@ def history(
                 rec_seg[i] = segment
                 rec_x[i] = xr
                 rec_P[i] = Pr
-            steps.append(res.refiltered[0][0])
+            (steps if res.change_kind == "step" else growth_changes).append(res.refiltered[0][0])
 
     n = len(rec_t)
     t_arr = np.array(rec_t, dtype=float)
@@ -561,6 +838,9 @@ def history(
 
     def sig(a: np.ndarray) -> np.ndarray:
         return np.sqrt(np.clip(a, 0.0, None))
+
+    pending = set(state.suspect_t_day) if state is not None else set()
+    suspect = np.array([o and t in pending for o, t in zip(rec_outlier, rec_t, strict=True)])
 
     return AxisHistory(
         t_day=t_arr,
@@ -579,4 +859,37 @@ def history(
         step_t_day=steps,
         adjustment_t_day=adj_t,
         state=state,
+        suspect=suspect.astype(bool),
+        growth_change_t_day=growth_changes,
     )
+
+
+def reading_verdicts(
+    readings: Sequence[Reading],
+    params: FilterParams,
+    state: AxisFilterState | None = None,
+    adjustments: Sequence[Adjustment] = (),
+) -> tuple[AxisFilterState | None, list[str]]:
+    """Run ``readings`` (from ``state``, with ``adjustments``) and say what the filter made of
+    each, aligned with the input: "used", "suspect" (gated, a pending hypothesis may still
+    confirm it) or "outlier" (gated and refuted)."""
+    gated: dict[int, float] = {}
+    confirmed: set[float] = set()
+    position = {id(r): i for i, r in enumerate(readings)}
+    for event in merge_events(readings, adjustments):
+        if isinstance(event, Adjustment):
+            state = apply_adjustment(state, event, params)
+            continue
+        res = update(state, event, params)
+        state = res.state
+        if res.outlier:
+            gated[position[id(event)]] = event.t_day
+        if res.step_detected:
+            confirmed.update(t for t, _, _ in res.refiltered)
+    pending = set(state.suspect_t_day) if state is not None else set()
+    verdicts = ["used"] * len(readings)
+    for i, t in gated.items():
+        if t in confirmed:
+            continue
+        verdicts[i] = "suspect" if t in pending else "outlier"
+    return state, verdicts

@@ -13,8 +13,9 @@ symmetric covariance held as its six entries:
     update:   c = P H',  x += c y / S,  P -= c c' / S   (equal to filterpy's Joseph form for
               the optimal gain).
 
-Gating, the likelihood-ratio step detector (a candidate filter opened at an outlier, its
-log-likelihood ratio against the no-step filter, confirmation, drop and re-opening) and
+Gating, the likelihood-ratio change detector (step and growth-change hypotheses opened at a
+suspect reading, their log-likelihood ratios against the no-change filter, confirmation by
+threshold or by two consecutive suspects on one side, drop and re-opening) and
 adjustment resets follow :func:`.kalman.update` and :func:`.kalman.apply_adjustment` line by
 line; ``tests/unit/core/test_estimation_likelihood.py`` checks the total against
 ``replay_with_likelihood`` on a varied simulated fleet.  ``update``/``replay``/``history`` keep
@@ -145,6 +146,7 @@ def _axis_log_likelihood(
     g_prior = params.growth_prior_deg_per_day
     sgg = params.growth_prior_sigma_deg_per_day**2
     skk = params.thermal_prior_sigma_deg_per_k**2
+    s_dg2 = params.growth_change_sigma_deg_per_day**2
     after_var = params.adjust_after_sigma_deg**2
     removed_rel = params.adjust_removed_rel_sigma
     log_2pi = _LOG_2PI
@@ -154,11 +156,12 @@ def _axis_log_likelihood(
     t_prev = 0.0
     xb = xg = xk = 0.0
     pbb = pbg = pbk = pgg = pgk = pkk = 0.0
-    # Step candidate: filter as [xb, xg, xk, pbb, pbg, pbk, pgg, pgk, pkk], its time, the
-    # log-likelihood ratio and the number of readings it has seen (opening included).
-    cand: list[float] | None = None
-    cand_t = cand_llr = 0.0
-    cand_n = 0
+    # Pending hypotheses (step first, then growth), each [f, t, llr, n]: the filter as
+    # [xb, xg, xk, pbb, pbg, pbk, pgg, pgk, pkk], its time, the log-likelihood ratio and the
+    # number of readings it has seen (opening included).  last_side: the previous reading's
+    # side (+1/-1 when out of the gate, 0 inside).
+    cands: list[list] = []
+    last_side = 0.0
     total = 0.0
 
     for kind, t, v, d, m, after in events:
@@ -170,7 +173,7 @@ def _axis_log_likelihood(
                 t_prev = t
                 xb, xg, xk = after, g_prior, 0.0
                 pbb, pbg, pbk, pgg, pgk, pkk = after_var, 0.0, 0.0, sgg, 0.0, skk
-                cand = None
+                cands = []
                 continue
             dt = t - t_prev
             if dt > 0.0:
@@ -187,7 +190,7 @@ def _axis_log_likelihood(
             else:
                 xb -= v
                 pbb += (removed_rel * v) ** 2
-            cand = None
+            cands = []
             continue
 
         r = r_by_method[m]
@@ -197,6 +200,7 @@ def _axis_log_likelihood(
             t_prev = t
             xb, xg, xk = v, g_prior, 0.0
             pbb, pbg, pbk, pgg, pgk, pkk = r + d * d * skk, 0.0, -d * skk, sgg, 0.0, skk
+            last_side = 0.0
             continue
         dt = t - t_prev
         if dt > 0.0:
@@ -216,6 +220,8 @@ def _axis_log_likelihood(
         total -= 0.5 * (log_2pi + log(s) + (nis if nis < gate else gate))
         outlier = nis > gate
         opens = nis > open_nis
+        prev_side, last_side = last_side, ((1.0 if y > 0 else -1.0) if outlier else 0.0)
+        predicted = [xb, xg, xk, pbb, pbg, pbk, pgg, pgk, pkk] if opens else None
         if not outlier:
             a = y / s
             xb += cb * a
@@ -227,31 +233,56 @@ def _axis_log_likelihood(
             pgg -= cg * cg / s
             pgk -= cg * ck / s
             pkk -= ck * ck / s
-            if cand is None and not opens:
+            if not cands and not opens:
                 continue
 
-        if cand is not None:
-            _predict(cand, t - cand_t, q, qk)
-            yc, sc, ccb, ccg, cck = _innovation(cand, v, d, r)
+        h_no = log(s) + (nis if nis < gate else gate)
+        alive = []
+        for cand in cands:
+            f = cand[0]
+            _predict(f, t - cand[1], q, qk)
+            yc, sc, ccb, ccg, cck = _innovation(f, v, d, r)
             nis_c = yc * yc / sc
-            cand_llr += 0.5 * (log(s) + (nis if nis < gate else gate) - log(sc) - nis_c)
-            if nis_c > gate or cand_llr < llr_floor:
-                cand = None
-            else:
-                _measure(cand, yc, sc, ccb, ccg, cck)
-                cand_t = t
-                cand_n += 1
-                if cand_llr >= llr_threshold:
-                    # Confirmed: the candidate's filter becomes the state.
-                    xb, xg, xk, pbb, pbg, pbk, pgg, pgk, pkk = cand
-                    cand = None
-                    continue
-                if cand_n >= max_readings:
-                    cand = None
-        if cand is None and opens:
-            # Open a candidate: level from this reading, (g, k) from the no-step prediction.
-            cand = [v - xk * d, xg, xk, r + d * d * pkk, -d * pgk, -d * pkk, pgg, pgk, pkk]
-            cand_t = t
-            cand_llr = 0.0
-            cand_n = 1
+            llr = cand[2] + 0.5 * (h_no - log(sc) - nis_c)
+            if nis_c > gate or llr < llr_floor:
+                continue
+            _measure(f, yc, sc, ccb, ccg, cck)
+            cand[1], cand[2], cand[3] = t, llr, cand[3] + 1
+            alive.append(cand)
+        if alive:
+            best = alive[0]
+            for cand in alive[1:]:
+                if cand[2] > best[2]:
+                    best = cand
+            if best[2] >= llr_threshold or (last_side != 0.0 and last_side == prev_side):
+                # Confirmed: the hypothesis's filter becomes the state.
+                xb, xg, xk, pbb, pbg, pbk, pgg, pgk, pkk = best[0]
+                cands = []
+                continue
+            alive = [c for c in alive if c[3] < max_readings]
+        cands = alive
+        if not cands and opens:
+            # Open: the level stepped here (level from this reading, (g, k) predicted) ...
+            pxb, pxg, pxk, ppbb, ppbg, ppbk, ppgg, ppgk, ppkk = predicted
+            step = [v - pxk * d, pxg, pxk, r + d * d * ppkk, -d * ppgk, -d * ppkk]
+            cands = [[[*step, ppgg, ppgk, ppkk], t, 0.0, 1]]
+            # ... and the growth changed at the previous event: P + s_dg2 [dt, 1, 0]'[dt, 1, 0].
+            growth = [
+                pxb,
+                pxg,
+                pxk,
+                ppbb + s_dg2 * dt * dt,
+                ppbg + s_dg2 * dt,
+                ppbk,
+                ppgg + s_dg2,
+                ppgk,
+                ppkk,
+            ]
+            yg, sg, gcb, gcg, gck = _innovation(growth, v, d, r)
+            nis_g = yg * yg / sg
+            if nis_g <= gate:
+                llr = 0.5 * (h_no - log(sg) - nis_g)
+                if llr >= llr_floor:
+                    _measure(growth, yg, sg, gcb, gcg, gck)
+                    cands.append([growth, t, llr, 1])
     return total

@@ -55,6 +55,17 @@ class FilterParams:
         confirms with probability <= 1 % (Ville's inequality for a likelihood-ratio martingale).
     step_llr_floor: drop the candidate when the ratio falls below this (log(1/10) = -2.30).
     step_max_readings: drop it when still undecided after this many readings (opening included).
+    growth_change_sigma_deg_per_day: σ_Δg of the "growth changed" hypothesis opened beside the
+        step one at a suspect reading.
+    growth_prior_*: N(mean, sigma²) of a new axis's growth; the default is wide (the limit in
+        ~50 days at 1 sigma) for a young fleet, :func:`fleet_growth_prior` narrows it from the
+        fleet's own axes (empirical Bayes).
+    Accelerating-wear model (state [b, g, k, a], run beside the steady filter as an IMM member):
+    accel_prior_sigma_deg_per_day2: sigma of a when the model is entered (a growth that doubles
+        a typical 1e-5 deg/day in 100 days);
+    accel_q_deg2_per_day5: white-jerk intensity on a;
+    accel_enter_probability / accel_leave_probability: per-reading switching probabilities of
+        the two-model chain (steady -> accelerating, back).
     """
 
     q_deg2_per_day3: float = 1.0e-14
@@ -65,7 +76,7 @@ class FilterParams:
         default_factory=lambda: dict.fromkeys(METHODS, 1.0)
     )
     growth_prior_deg_per_day: float = 0.0
-    growth_prior_sigma_deg_per_day: float = 2.0e-5
+    growth_prior_sigma_deg_per_day: float = 1.0e-4
     thermal_prior_sigma_deg_per_k: float = 3.0e-5
     thermal_q_deg2_per_k2_day: float = 0.0
     gate_probability: float = 0.999
@@ -73,9 +84,14 @@ class FilterParams:
     step_llr_threshold: float = 4.605170185988092  # log(100)
     step_llr_floor: float = -2.302585092994046  # log(1/10)
     step_max_readings: int = 6
+    growth_change_sigma_deg_per_day: float = 3.0e-5
+    accel_prior_sigma_deg_per_day2: float = 1.0e-7
+    accel_q_deg2_per_day5: float = 1.0e-18
+    accel_enter_probability: float = 0.1
+    accel_leave_probability: float = 0.05
     adjust_after_sigma_deg: float = 0.0003
     adjust_removed_rel_sigma: float = 0.3
-    min_readings_status: int = 3
+    min_readings_status: int = 2
     min_readings_forecast: int = 2
     growth_significance_z: float = 1.0
     fitted: bool = False
@@ -91,6 +107,13 @@ class FilterParams:
     def step_open_nis(self) -> float:
         """A reading with NIS above chi2_1(step_open_probability) may open a step candidate."""
         return chi2_quantile(self.step_open_probability, 1)
+
+    @property
+    def accel_stationary_probability(self) -> float:
+        """Long-run share of the accelerating model: p_enter / (p_enter + p_leave)."""
+        return self.accel_enter_probability / (
+            self.accel_enter_probability + self.accel_leave_probability
+        )
 
     def measurement_variance(self, method: str) -> float:
         """R for one reading of ``method`` in deg^2."""
@@ -116,6 +139,11 @@ class FilterParams:
             "step_llr_threshold": self.step_llr_threshold,
             "step_llr_floor": self.step_llr_floor,
             "step_max_readings": self.step_max_readings,
+            "growth_change_sigma_deg_per_day": self.growth_change_sigma_deg_per_day,
+            "accel_prior_sigma_deg_per_day2": self.accel_prior_sigma_deg_per_day2,
+            "accel_q_deg2_per_day5": self.accel_q_deg2_per_day5,
+            "accel_enter_probability": self.accel_enter_probability,
+            "accel_leave_probability": self.accel_leave_probability,
             "adjust_after_sigma_deg": self.adjust_after_sigma_deg,
             "adjust_removed_rel_sigma": self.adjust_removed_rel_sigma,
             "min_readings_status": self.min_readings_status,

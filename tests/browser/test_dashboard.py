@@ -206,7 +206,7 @@ def test_suspect_readings_are_shown_awaiting_confirmation(tab, server, tmp_path)
     names = page.evaluate("document.getElementById('trend').data.map(t => t.name)")
     assert "suspect, awaiting confirmation" in names
     note = page.locator("[data-testid=review-note]")
-    assert note.is_visible() and "await confirmation" in note.inner_text()
+    assert note.is_visible() and "awaits confirmation" in note.inner_text()
     assert "wear accelerating: " in page.locator("#trend-note").inner_text()
     page.screenshot(path=str(tmp_path / "axis-suspect.png"), full_page=True)
     if os.environ.get("SHIMCAST_SUSPECT_SCREENSHOT"):

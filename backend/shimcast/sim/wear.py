@@ -31,7 +31,10 @@ Scenarios (fleet index → what it shows; the full set needs n_heads >= 10 and y
   re-checked 3 days later;
 * 6/A: over_limit, 9/C: near_limit — a planned stop 170 days before as_of, then no maintenance,
   with wear tuned to end above / just under the limit;
-* 7 and 11: commissioned inside the window (11 only 24 days before as_of: few readings).
+* 7 and 11: commissioned inside the window (11 only 24 days before as_of: few readings);
+* 8/A: accelerating_wear, 10/C: plateau_wear — the wear profiles of ``wear_profile_multiplier``
+  (end-of-life wear speeding up; a bedded-in mesh that barely wears for a few months), as seen
+  on real tool-wear curves (PHM 2010: run-in, plateau, accelerating).
 """
 
 from __future__ import annotations
@@ -81,6 +84,8 @@ PRELOAD_WEAR_SCALE_DEG = 0.001
 OUTLIER_PROBABILITY = 0.015
 SHIM_THICKNESS_START_RANGE_MM = (1.9, 2.1)
 BURST_SAMPLE_INTERVAL_S = 0.2
+VISCOUS_A_PER_DEG_S = 0.02
+WEAR_PROFILES = ("steady", "plateau", "accelerating")
 
 _HEAD_SCENARIOS = {1: "stale"}
 _AXIS_SCENARIOS = {
@@ -90,6 +95,8 @@ _AXIS_SCENARIOS = {
     (9, "C"): "near_limit",
 }
 _COMMISSIONED_DAYS_BEFORE_AS_OF = {7: 430, 11: 24}
+# Wear profiles beyond the steady drift (scenario name "<profile>_wear").
+_AXIS_PROFILES = {(8, "A"): "accelerating", (10, "C"): "plateau"}
 
 
 class SimulatedReading(NamedTuple):
@@ -232,6 +239,364 @@ def _ou_log_multiplier(rng: np.random.Generator, n_days: int) -> np.ndarray:
     return np.exp(x)
 
 
+@dataclass
+class _AxisConstants:
+    """Stage 1 of an axis: what is drawn once (drive, rates, thermal, shims, initial state)."""
+
+    limit_deg: float
+    drive_overrides: dict[str, float | int]
+    r_p_mm: float
+    step_mm: float
+    base_rate: float
+    thermal_deg_per_k: float
+    shim_efficiency: float
+    friction_base_a: float
+    rate_multiplier: np.ndarray  # per day: OU drift times the wear profile
+    temperature_c: np.ndarray  # daily grid, n_days + 1
+    clearance: float
+    runin_start_day: float
+    runin_amp: float
+    runin_tau: float
+
+
+def wear_profile_multiplier(
+    profile: str | None, n_days: int, rng: np.random.Generator
+) -> np.ndarray:
+    """Multiplier of the steady wear rate per day for a wear ``profile``:
+
+    * None / "steady": 1;
+    * "plateau": 0.1 for 90–180 days starting at 15–35 % of the window (the mesh has bedded in and
+      barely wears; PHM 2010 tool wear shows the same), 1 elsewhere;
+    * "accelerating": 1 until 45–65 % of the window, then exp((t − t_a)/τ) with τ 60–120 days,
+      capped at 6 (end-of-life wear speeding up).
+    Run-in (fast early growth decaying) is the separate a_r/τ_r term.
+    """
+    days = np.arange(n_days, dtype=float)
+    if profile in (None, "steady"):
+        return np.ones(n_days)
+    if profile == "plateau":
+        start = rng.uniform(0.15, 0.35) * n_days
+        length = rng.uniform(90.0, 180.0)
+        return np.where((days >= start) & (days < start + length), 0.1, 1.0)
+    if profile == "accelerating":
+        t_a = rng.uniform(0.45, 0.65) * n_days
+        tau = rng.uniform(60.0, 120.0)
+        return np.minimum(np.exp(np.clip(days - t_a, 0.0, None) / tau), 6.0)
+    raise ValueError(f"unknown wear profile {profile!r}; expected one of {WEAR_PROFILES}")
+
+
+def _draw_axis_constants(
+    rng: np.random.Generator,
+    *,
+    site: str,
+    model: dict,
+    start_midnight: datetime,
+    n_days: int,
+    commissioned_new: bool,
+    scenario: str | None,
+    profile: str | None,
+) -> _AxisConstants:
+    limit_deg = float(rng.choice([0.005, 0.006]))
+    drive_overrides: dict[str, float | int] = {
+        "lead_mm": model["lead_mm"],
+        "pitch_diameter_mm": model["pitch_diameter_mm"],
+        "wheel_teeth": model["wheel_teeth"],
+        "backlash_limit_deg": limit_deg,
+    }
+    drive = WormDrive(**drive_overrides)
+    base_rate = float(math.exp(rng.uniform(math.log(5e-6), math.log(4e-5))))
+    if scenario == "over_preload":
+        base_rate = float(rng.uniform(6e-6, 1.0e-5))
+    thermal_deg_per_k = float(rng.uniform(1e-5, 5e-5))
+    shim_efficiency = float(rng.uniform(0.9, 1.05))
+    friction_base_a = float(rng.uniform(0.7, 1.1))
+    rate_multiplier = _ou_log_multiplier(rng, n_days)
+    day_offsets = np.arange(n_days + 1, dtype=float)
+    epoch_day0 = start_midnight.timestamp() / SECONDS_PER_DAY
+    seasonal_c = _ambient_temperature_c(epoch_day0 + day_offsets, SITE_TEMPERATURE_OFFSET_K[site])
+    temperature_c = np.clip(seasonal_c + rng.normal(0.0, 0.8, n_days + 1), 17.0, 31.0)
+    if commissioned_new:
+        clearance = float(rng.uniform(0.0004, 0.0009))
+        runin_start_day = 0.0
+    else:
+        clearance = float(rng.uniform(0.25, 0.6)) * limit_deg
+        runin_start_day = -float(rng.uniform(200.0, 900.0))
+    runin_amp = float(rng.uniform(0.001, 0.002))
+    runin_tau = float(rng.uniform(12.0, 40.0))
+    if profile is not None:
+        rate_multiplier = rate_multiplier * wear_profile_multiplier(profile, n_days, rng)
+    return _AxisConstants(
+        limit_deg=limit_deg,
+        drive_overrides=drive_overrides,
+        r_p_mm=drive.effective_wheel_pitch_radius_mm,
+        step_mm=drive.shim_step_mm,
+        base_rate=base_rate,
+        thermal_deg_per_k=thermal_deg_per_k,
+        shim_efficiency=shim_efficiency,
+        friction_base_a=friction_base_a,
+        rate_multiplier=rate_multiplier,
+        temperature_c=temperature_c,
+        clearance=clearance,
+        runin_start_day=runin_start_day,
+        runin_amp=runin_amp,
+        runin_tau=runin_tau,
+    )
+
+
+@dataclass
+class _Schedule:
+    """Stage 2: when the scenario's events fall (days since the axis's start midnight)."""
+
+    as_of_day: float
+    last_day_fraction: float
+    stale_day: float
+    forced_day: int | None
+    crash_at_day: int | None
+    sessions_by_day: dict[int, list[_Session]]
+    axis_offset_s: float
+
+
+def _schedule(
+    *,
+    axis_name: str,
+    start_midnight: datetime,
+    n_days: int,
+    as_of: datetime,
+    sessions: list[_Session],
+    stale_from: datetime | None,
+    scenario: str | None,
+) -> _Schedule:
+    as_of_day = (as_of - start_midnight).total_seconds() / SECONDS_PER_DAY
+    stale_day = (
+        (stale_from - start_midnight).total_seconds() / SECONDS_PER_DAY if stale_from else math.inf
+    )
+    forced_day = None
+    if scenario in SCENARIO_TARGET_FRACTION:
+        forced_day = math.floor(as_of_day - UNATTENDED_WINDOW_DAYS)
+    elif scenario == "over_preload":
+        forced_day = math.floor(as_of_day - OVER_PRELOAD_DAYS_BEFORE)
+    crash_at_day = math.floor(as_of_day - CRASH_DAYS_BEFORE) if scenario == "crash_step" else None
+    sessions_by_day: dict[int, list[_Session]] = {}
+    for session in sessions:
+        sessions_by_day.setdefault(session.day, []).append(session)
+    return _Schedule(
+        as_of_day=as_of_day,
+        last_day_fraction=as_of_day - (n_days - 1),
+        stale_day=stale_day,
+        forced_day=forced_day,
+        crash_at_day=crash_at_day,
+        sessions_by_day=sessions_by_day,
+        axis_offset_s=0.0 if axis_name == "A" else 600.0,
+    )
+
+
+class _AxisRun:
+    """Stage 3: the daily walk of the truth with its readings and maintenance visits."""
+
+    def __init__(
+        self,
+        rng: np.random.Generator,
+        c: _AxisConstants,
+        s: _Schedule,
+        *,
+        site: str,
+        start_midnight: datetime,
+        n_days: int,
+        scenario: str | None,
+    ) -> None:
+        self.rng, self.c, self.s = rng, c, s
+        self.scenario = scenario
+        self.start_midnight = start_midnight
+        self.n_days = n_days
+        self.technicians = TECHNICIANS[site]
+        self.readings: list[SimulatedReading] = []
+        self.reading_truth: list[float] = []
+        self.reading_outlier: list[bool] = []
+        self.adjustments: list[SimulatedAdjustment] = []
+        self.events: list[SimulatedEvent] = []
+        self.truth_clearance = np.empty(n_days + 1)
+        self.truth_rate = np.empty(n_days + 1)
+        self.truth_run_in_rate = np.empty(n_days + 1)
+        self.burst_second = rng.uniform(6.0, 20.0, n_days) * 3600.0
+        self.burst_velocity = rng.choice([5.0, 10.0, 20.0], n_days)
+        self.burst_friction_a = np.empty(n_days)
+        self.clearance = c.clearance
+        self.rebed_start_day, self.rebed_amp, self.rebed_tau = 0.0, 0.0, 10.0
+        self.pending_day: int | None = None
+        self.last_adjust_day = -math.inf
+        self.maintenance_off_from = math.inf
+        self.window_rate: float | None = None
+        self.crash_bump_a = 0.0
+        self.shim_start_mm = round(float(rng.uniform(*SHIM_THICKNESS_START_RANGE_MM)), 3)
+        self.shim_mm = self.shim_start_mm
+
+    def day_time(self, day: int, second: float) -> datetime:
+        return self.start_midnight + timedelta(days=day, seconds=round(second))
+
+    def measure(self, method: str, true_clearance: float, day: int, allow_outlier: bool):
+        rng = self.rng
+        true_temp = float(self.c.temperature_c[day]) + float(rng.normal(0.0, 0.4))
+        truth_deg = max(0.0, true_clearance + self.c.thermal_deg_per_k * (true_temp - 20.0))
+        value = truth_deg + float(rng.normal(0.0, METHOD_NOISE_DEG[method]))
+        outlier = allow_outlier and rng.random() < OUTLIER_PROBABILITY
+        if outlier:
+            value += float(rng.choice([-1.0, 1.0])) * float(rng.uniform(0.002, 0.004))
+        value = round(float(min(max(value, 0.0), 0.99)), 5)
+        reported_temp: float | None = round(true_temp + float(rng.normal(0.0, 0.2)), 1)
+        if method == "dial_indicator" and rng.random() < 0.25:
+            reported_temp = None
+        return value, truth_deg, outlier, reported_temp
+
+    def record(self, at: datetime, method: str, true_clearance: float, day: int, allow_outlier):
+        value, truth_deg, outlier, temp = self.measure(method, true_clearance, day, allow_outlier)
+        self.readings.append(SimulatedReading(at, value, method, temp))
+        self.reading_truth.append(truth_deg)
+        self.reading_outlier.append(outlier)
+        return value
+
+    def _day_events(self, day: int) -> list[tuple[float, str, object]]:
+        s = self.s
+        day_events: list[tuple[float, str, object]] = []
+        for session in s.sessions_by_day.get(day, []):
+            day_events.append((session.second + s.axis_offset_s, "reading", session))
+        if s.crash_at_day == day:
+            day_events.append((3.0 * 3600.0 + 1234.0, "crash", None))
+        if s.forced_day == day:
+            day_events.append((13.0 * 3600.0, "forced_adjust", None))
+        elif self.pending_day == day:
+            day_events.append((13.0 * 3600.0, "adjust", None))
+        day_events.sort(key=lambda event: event[0])
+        return day_events
+
+    def _crash(self, day: int, at: datetime) -> float:
+        self.crash_bump_a = 0.12
+        # Inspected the next morning and re-checked with the ballbar three days later.
+        for offset, method in ((1, "reversal_probe"), (4, "ballbar")):
+            inspection = _Session(day + offset, 8.0 * 3600.0, method, False)
+            self.s.sessions_by_day.setdefault(day + offset, []).append(inspection)
+        self.events.append(
+            SimulatedEvent(at, "crash_step", CRASH_STEP_DEG, "Collision in night shift")
+        )
+        return CRASH_STEP_DEG
+
+    def _reading(self, day: int, at: datetime, session: _Session, now_clearance: float) -> None:
+        value = self.record(at, session.method, now_clearance, day, allow_outlier=True)
+        if (
+            day < self.maintenance_off_from
+            and self.pending_day is None
+            and value >= ACTION_FRACTION * self.c.limit_deg
+            and day - self.last_adjust_day >= 14
+        ):
+            self.pending_day = day + int(self.rng.integers(3, 13))
+            forced_day = self.s.forced_day
+            if forced_day is not None and day < forced_day <= self.pending_day:
+                self.pending_day = None
+
+    def _visit(self, day: int, second: float, at: datetime, forced: bool, now_clearance: float):
+        """An adjustment visit: measure, re-shim if worth it, measure again; returns the
+        backlash the shims removed (deg)."""
+        rng, c = self.rng, self.c
+        removed_total = 0.0
+        before_at = at - timedelta(minutes=20)
+        before = self.record(before_at, "dial_indicator", now_clearance, day, allow_outlier=False)
+        if forced:
+            self.maintenance_off_from = day
+        if forced and self.scenario == "over_preload":
+            delta_mm = shim_delta_axial_pitch_mm(before, c.r_p_mm) + OVER_PRELOAD_EXTRA_MM
+            note = "Removed the measured backlash plus 6 µm extra for margin"
+        elif before >= (PLANNED_MIN_FRACTION if forced else CANCEL_FRACTION) * c.limit_deg:
+            residual_target = float(rng.uniform(0.0003, 0.0007))
+            delta_mm = shim_delta_axial_pitch_mm(before - residual_target, c.r_p_mm)
+            note = (
+                "Planned stop: re-shimmed core-shaft worm"
+                if forced
+                else "Re-shimmed core-shaft worm, expansion sleeve re-clamped"
+            )
+        else:
+            delta_mm = 0.0
+        shim_change_mm = -round_to_step_mm(delta_mm, c.step_mm)
+        if shim_change_mm < 0.0:
+            removed_deg = math.degrees(-shim_change_mm * c.shim_efficiency / c.r_p_mm)
+            removed_total += removed_deg
+            now_clearance -= removed_deg
+            after_at = at + timedelta(minutes=30)
+            after = self.record(after_at, "dial_indicator", now_clearance, day, allow_outlier=False)
+            technician = self.technicians[int(rng.integers(0, len(self.technicians)))]
+            self.adjustments.append(
+                SimulatedAdjustment(at, shim_change_mm, before, after, technician, note)
+            )
+            self.shim_mm = round(self.shim_mm + shim_change_mm, 6)
+            self.last_adjust_day = day
+            self.rebed_start_day = day + second / SECONDS_PER_DAY
+            self.rebed_amp = float(rng.uniform(0.0001, 0.0003))
+        if forced and self.scenario == "over_preload":
+            self.events.append(
+                SimulatedEvent(at, "over_preload", float(-now_clearance), "Over-zealous shim")
+            )
+        elif forced:
+            rebed_left_deg = 0.0
+            if self.rebed_amp:
+                rebed_left_deg = self.rebed_amp * math.exp(
+                    -(day + second / SECONDS_PER_DAY - self.rebed_start_day) / self.rebed_tau
+                )
+            self.window_rate = _window_wear_rate(
+                target_deg=SCENARIO_TARGET_FRACTION[self.scenario] * c.limit_deg,
+                clearance_after_deg=now_clearance,
+                rebed_deg=rebed_left_deg,
+                rate_multiplier=c.rate_multiplier[day:],
+                first_day_fraction=1.0 - second / SECONDS_PER_DAY,
+                last_day_fraction=self.s.last_day_fraction,
+            )
+        return removed_total
+
+    def run_day(self, day: int) -> None:
+        c, s = self.c, self.s
+        day_end_fraction = 1.0 if day < self.n_days - 1 else s.as_of_day - (self.n_days - 1)
+        preload_deg = max(0.0, -self.clearance)
+        runin_rate = c.runin_amp / c.runin_tau * math.exp(-(day - c.runin_start_day) / c.runin_tau)
+        rebed_rate = 0.0
+        if self.rebed_amp:
+            rebed_rate = (
+                self.rebed_amp
+                / self.rebed_tau
+                * math.exp(-(day - self.rebed_start_day) / self.rebed_tau)
+            )
+        rate = self.window_rate if self.window_rate is not None else c.base_rate
+        wear_rate = rate * c.rate_multiplier[day]
+        wear_rate *= 1.0 + preload_deg / PRELOAD_WEAR_SCALE_DEG
+        growth_per_day = wear_rate + runin_rate + rebed_rate
+        self.truth_clearance[day] = self.clearance
+        self.truth_rate[day] = wear_rate
+        self.truth_run_in_rate[day] = runin_rate + rebed_rate
+        steps_deg = 0.0
+        for second, kind, payload in self._day_events(day):
+            if second / SECONDS_PER_DAY > day_end_fraction:
+                continue
+            now_clearance = self.clearance + growth_per_day * second / SECONDS_PER_DAY + steps_deg
+            at = self.day_time(day, second)
+            observed = day + second / SECONDS_PER_DAY < s.stale_day
+            if kind == "crash":
+                steps_deg += self._crash(day, at)
+                continue
+            if kind == "reading":
+                if observed:
+                    self._reading(day, at, payload, now_clearance)
+                continue
+            self.pending_day = None
+            if not observed:
+                continue
+            steps_deg -= self._visit(day, second, at, kind == "forced_adjust", now_clearance)
+        burst_preload = max(
+            0.0, -(self.clearance + growth_per_day * self.burst_second[day] / SECONDS_PER_DAY)
+        )
+        self.burst_friction_a[day] = (
+            c.friction_base_a * (1.0 - 0.012 * (c.temperature_c[day] - 20.0))
+            + PRELOAD_FRICTION_A_PER_DEG * burst_preload
+            + self.crash_bump_a
+        )
+        self.clearance += growth_per_day * day_end_fraction + steps_deg
+
+
 def _simulate_axis(
     rng: np.random.Generator,
     *,
@@ -246,280 +611,115 @@ def _simulate_axis(
     stale_from: datetime | None,
     scenario: str | None,
     current_samples_per_day: int,
+    profile: str | None = None,
 ) -> SimulatedAxis:
-    limit_deg = float(rng.choice([0.005, 0.006]))
-    drive_overrides: dict[str, float | int] = {
-        "lead_mm": model["lead_mm"],
-        "pitch_diameter_mm": model["pitch_diameter_mm"],
-        "wheel_teeth": model["wheel_teeth"],
-        "backlash_limit_deg": limit_deg,
-    }
-    drive = WormDrive(**drive_overrides)
-    r_p_mm = drive.effective_wheel_pitch_radius_mm
-    step_mm = drive.shim_step_mm
-
-    base_rate = float(math.exp(rng.uniform(math.log(5e-6), math.log(4e-5))))
-    if scenario == "over_preload":
-        base_rate = float(rng.uniform(6e-6, 1.0e-5))
-    thermal_deg_per_k = float(rng.uniform(1e-5, 5e-5))
-    shim_efficiency = float(rng.uniform(0.9, 1.05))
-    friction_base_a = float(rng.uniform(0.7, 1.1))
-    viscous_a_per_deg_s = 0.02
-    technicians = TECHNICIANS[site]
-
-    rate_multiplier = _ou_log_multiplier(rng, n_days)
-    day_offsets = np.arange(n_days + 1, dtype=float)
-    epoch_day0 = start_midnight.timestamp() / SECONDS_PER_DAY
-    seasonal_c = _ambient_temperature_c(epoch_day0 + day_offsets, SITE_TEMPERATURE_OFFSET_K[site])
-    temperature_c = np.clip(seasonal_c + rng.normal(0.0, 0.8, n_days + 1), 17.0, 31.0)
-
-    if commissioned_new:
-        clearance = float(rng.uniform(0.0004, 0.0009))
-        runin_start_day = 0.0
-    else:
-        clearance = float(rng.uniform(0.25, 0.6)) * limit_deg
-        runin_start_day = -float(rng.uniform(200.0, 900.0))
-    runin_amp = float(rng.uniform(0.001, 0.002))
-    runin_tau = float(rng.uniform(12.0, 40.0))
-    rebed_start_day, rebed_amp, rebed_tau = 0.0, 0.0, 10.0
-
-    as_of_day = (as_of - start_midnight).total_seconds() / SECONDS_PER_DAY
-    last_day_fraction = as_of_day - (n_days - 1)
-    window_start_day = as_of_day - UNATTENDED_WINDOW_DAYS
-    over_preload_day = as_of_day - OVER_PRELOAD_DAYS_BEFORE
-    crash_day = as_of_day - CRASH_DAYS_BEFORE
-    stale_day = (
-        (stale_from - start_midnight).total_seconds() / SECONDS_PER_DAY if stale_from else math.inf
+    """One axis in four stages: constants, schedule, the daily walk, the assembled record."""
+    c = _draw_axis_constants(
+        rng,
+        site=site,
+        model=model,
+        start_midnight=start_midnight,
+        n_days=n_days,
+        commissioned_new=commissioned_new,
+        scenario=scenario,
+        profile=profile,
     )
-    forced_day = None
-    if scenario in SCENARIO_TARGET_FRACTION:
-        forced_day = math.floor(window_start_day)
-    elif scenario == "over_preload":
-        forced_day = math.floor(over_preload_day)
-    crash_at_day = math.floor(crash_day) if scenario == "crash_step" else None
-
-    sessions_by_day: dict[int, list[_Session]] = {}
-    for session in sessions:
-        sessions_by_day.setdefault(session.day, []).append(session)
-    axis_offset_s = 0.0 if axis_name == "A" else 600.0
-
-    readings: list[SimulatedReading] = []
-    reading_truth: list[float] = []
-    reading_outlier: list[bool] = []
-    adjustments: list[SimulatedAdjustment] = []
-    events: list[SimulatedEvent] = []
-    truth_clearance = np.empty(n_days + 1)
-    truth_rate = np.empty(n_days + 1)
-    truth_run_in_rate = np.empty(n_days + 1)
-    burst_second = rng.uniform(6.0, 20.0, n_days) * 3600.0
-    burst_velocity = rng.choice([5.0, 10.0, 20.0], n_days)
-    burst_friction_a = np.empty(n_days)
-    pending_day: int | None = None
-    last_adjust_day = -math.inf
-    maintenance_off_from = math.inf
-    window_rate: float | None = None
-    crash_bump_a = 0.0
-    shim_start_mm = round(float(rng.uniform(*SHIM_THICKNESS_START_RANGE_MM)), 3)
-    shim_mm = shim_start_mm
-
-    def day_time(day: int, second: float) -> datetime:
-        return start_midnight + timedelta(days=day, seconds=round(second))
-
-    def measure(method: str, true_clearance: float, day: int, allow_outlier: bool):
-        true_temp = float(temperature_c[day]) + float(rng.normal(0.0, 0.4))
-        truth_deg = max(0.0, true_clearance + thermal_deg_per_k * (true_temp - 20.0))
-        value = truth_deg + float(rng.normal(0.0, METHOD_NOISE_DEG[method]))
-        outlier = allow_outlier and rng.random() < OUTLIER_PROBABILITY
-        if outlier:
-            value += float(rng.choice([-1.0, 1.0])) * float(rng.uniform(0.002, 0.004))
-        value = round(float(min(max(value, 0.0), 0.99)), 5)
-        reported_temp: float | None = round(true_temp + float(rng.normal(0.0, 0.2)), 1)
-        if method == "dial_indicator" and rng.random() < 0.25:
-            reported_temp = None
-        return value, truth_deg, outlier, reported_temp
-
-    def record(at: datetime, method: str, true_clearance: float, day: int, allow_outlier: bool):
-        value, truth_deg, outlier, temp = measure(method, true_clearance, day, allow_outlier)
-        readings.append(SimulatedReading(at, value, method, temp))
-        reading_truth.append(truth_deg)
-        reading_outlier.append(outlier)
-        return value
-
+    s = _schedule(
+        axis_name=axis_name,
+        start_midnight=start_midnight,
+        n_days=n_days,
+        as_of=as_of,
+        sessions=sessions,
+        stale_from=stale_from,
+        scenario=scenario,
+    )
+    run = _AxisRun(
+        rng, c, s, site=site, start_midnight=start_midnight, n_days=n_days, scenario=scenario
+    )
     for day in range(n_days):
-        day_end_fraction = 1.0 if day < n_days - 1 else as_of_day - (n_days - 1)
-        preload_deg = max(0.0, -clearance)
-        runin_rate = runin_amp / runin_tau * math.exp(-(day - runin_start_day) / runin_tau)
-        rebed_rate = 0.0
-        if rebed_amp:
-            rebed_rate = rebed_amp / rebed_tau * math.exp(-(day - rebed_start_day) / rebed_tau)
-        wear_rate = (window_rate if window_rate is not None else base_rate) * rate_multiplier[day]
-        wear_rate *= 1.0 + preload_deg / PRELOAD_WEAR_SCALE_DEG
-        growth_per_day = wear_rate + runin_rate + rebed_rate
-        truth_clearance[day] = clearance
-        truth_rate[day] = wear_rate
-        truth_run_in_rate[day] = runin_rate + rebed_rate
-        steps_deg = 0.0
+        run.run_day(day)
+    return _assemble_axis(
+        rng,
+        run,
+        axis_name=axis_name,
+        as_of=as_of,
+        stale_from=stale_from,
+        scenario=scenario,
+        profile=profile,
+        current_samples_per_day=current_samples_per_day,
+    )
 
-        day_events: list[tuple[float, str, object]] = []
-        for session in sessions_by_day.get(day, []):
-            day_events.append((session.second + axis_offset_s, "reading", session))
-        if crash_at_day == day:
-            day_events.append((3.0 * 3600.0 + 1234.0, "crash", None))
-        if forced_day == day:
-            day_events.append((13.0 * 3600.0, "forced_adjust", None))
-        elif pending_day == day:
-            day_events.append((13.0 * 3600.0, "adjust", None))
-        day_events.sort(key=lambda event: event[0])
 
-        for second, kind, payload in day_events:
-            if second / SECONDS_PER_DAY > day_end_fraction:
-                continue
-            now_clearance = clearance + growth_per_day * second / SECONDS_PER_DAY + steps_deg
-            at = day_time(day, second)
-            observed = day + second / SECONDS_PER_DAY < stale_day
-            if kind == "crash":
-                steps_deg += CRASH_STEP_DEG
-                crash_bump_a = 0.12
-                # Inspected the next morning and re-checked with the ballbar three days later.
-                for offset, method in ((1, "reversal_probe"), (4, "ballbar")):
-                    inspection = _Session(day + offset, 8.0 * 3600.0, method, False)
-                    sessions_by_day.setdefault(day + offset, []).append(inspection)
-                events.append(
-                    SimulatedEvent(at, "crash_step", CRASH_STEP_DEG, "Collision in night shift")
-                )
-                continue
-            if kind == "reading":
-                if not observed:
-                    continue
-                session = payload
-                value = record(at, session.method, now_clearance, day, allow_outlier=True)
-                maintenance_on = day < maintenance_off_from
-                if (
-                    maintenance_on
-                    and pending_day is None
-                    and value >= ACTION_FRACTION * limit_deg
-                    and day - last_adjust_day >= 14
-                ):
-                    pending_day = day + int(rng.integers(3, 13))
-                    if forced_day is not None and day < forced_day <= pending_day:
-                        pending_day = None
-                continue
-            # An adjustment visit: measure, re-shim if worth it, measure again.
-            pending_day = None
-            if not observed:
-                continue
-            forced = kind == "forced_adjust"
-            before_at = at - timedelta(minutes=20)
-            before = record(before_at, "dial_indicator", now_clearance, day, allow_outlier=False)
-            if forced:
-                maintenance_off_from = day
-            if forced and scenario == "over_preload":
-                delta_mm = shim_delta_axial_pitch_mm(before, r_p_mm) + OVER_PRELOAD_EXTRA_MM
-                note = "Removed the measured backlash plus 6 µm extra for margin"
-            elif before >= (PLANNED_MIN_FRACTION if forced else CANCEL_FRACTION) * limit_deg:
-                residual_target = float(rng.uniform(0.0003, 0.0007))
-                delta_mm = shim_delta_axial_pitch_mm(before - residual_target, r_p_mm)
-                note = (
-                    "Planned stop: re-shimmed core-shaft worm"
-                    if forced
-                    else "Re-shimmed core-shaft worm, expansion sleeve re-clamped"
-                )
-            else:
-                delta_mm = 0.0
-            shim_change_mm = -round_to_step_mm(delta_mm, step_mm)
-            if shim_change_mm < 0.0:
-                removed_deg = math.degrees(-shim_change_mm * shim_efficiency / r_p_mm)
-                steps_deg -= removed_deg
-                now_clearance -= removed_deg
-                after_at = at + timedelta(minutes=30)
-                after = record(after_at, "dial_indicator", now_clearance, day, allow_outlier=False)
-                technician = technicians[int(rng.integers(0, len(technicians)))]
-                adjustments.append(
-                    SimulatedAdjustment(at, shim_change_mm, before, after, technician, note)
-                )
-                shim_mm = round(shim_mm + shim_change_mm, 6)
-                last_adjust_day = day
-                rebed_start_day = day + second / SECONDS_PER_DAY
-                rebed_amp = float(rng.uniform(0.0001, 0.0003))
-            if forced and scenario == "over_preload":
-                events.append(
-                    SimulatedEvent(at, "over_preload", float(-now_clearance), "Over-zealous shim")
-                )
-            elif forced:
-                rebed_left_deg = 0.0
-                if rebed_amp:
-                    rebed_left_deg = rebed_amp * math.exp(
-                        -(day + second / SECONDS_PER_DAY - rebed_start_day) / rebed_tau
-                    )
-                window_rate = _window_wear_rate(
-                    target_deg=SCENARIO_TARGET_FRACTION[scenario] * limit_deg,
-                    clearance_after_deg=now_clearance,
-                    rebed_deg=rebed_left_deg,
-                    rate_multiplier=rate_multiplier[day:],
-                    first_day_fraction=1.0 - second / SECONDS_PER_DAY,
-                    last_day_fraction=last_day_fraction,
-                )
-
-        burst_preload = max(
-            0.0, -(clearance + growth_per_day * burst_second[day] / SECONDS_PER_DAY)
-        )
-        burst_friction_a[day] = (
-            friction_base_a * (1.0 - 0.012 * (temperature_c[day] - 20.0))
-            + PRELOAD_FRICTION_A_PER_DEG * burst_preload
-            + crash_bump_a
-        )
-        clearance += growth_per_day * day_end_fraction + steps_deg
-
-    truth_clearance[n_days] = clearance
-    truth_rate[n_days] = truth_rate[n_days - 1]
-    truth_run_in_rate[n_days] = truth_run_in_rate[n_days - 1]
+def _assemble_axis(
+    rng: np.random.Generator,
+    run: _AxisRun,
+    *,
+    axis_name: str,
+    as_of: datetime,
+    stale_from: datetime | None,
+    scenario: str | None,
+    profile: str | None,
+    current_samples_per_day: int,
+) -> SimulatedAxis:
+    """Stage 4: truth arrays, motor-current bursts and the time-sorted record."""
+    c, n_days, start_midnight = run.c, run.n_days, run.start_midnight
+    run.truth_clearance[n_days] = run.clearance
+    run.truth_rate[n_days] = run.truth_rate[n_days - 1]
+    run.truth_run_in_rate[n_days] = run.truth_run_in_rate[n_days - 1]
+    events = list(run.events)
     if stale_from is not None:
         events.append(SimulatedEvent(stale_from, "stale_from", 0.0, "Gateway offline"))
-    drive_overrides["shim_thickness_mm"] = shim_start_mm
-
+    drive_overrides = dict(c.drive_overrides)
+    drive_overrides["shim_thickness_mm"] = run.shim_start_mm
+    day_offsets = np.arange(n_days + 1, dtype=float)
     truth_t_s = start_midnight.timestamp() + day_offsets * SECONDS_PER_DAY
     truth_t_s[n_days] = as_of.timestamp()
-    truth_temperature = temperature_c.copy()
-    truth_backlash = np.maximum(0.0, truth_clearance + thermal_deg_per_k * (truth_temperature - 20))
-    friction_grid = np.append(burst_friction_a, burst_friction_a[-1])
-
+    truth_temperature = c.temperature_c.copy()
+    truth_backlash = np.maximum(
+        0.0, run.truth_clearance + c.thermal_deg_per_k * (truth_temperature - 20)
+    )
+    friction_grid = np.append(run.burst_friction_a, run.burst_friction_a[-1])
     current = _current_bursts(
         rng,
         axis_name=axis_name,
         start_s=start_midnight.timestamp(),
         as_of_s=as_of.timestamp(),
         stale_s=stale_from.timestamp() if stale_from else math.inf,
-        burst_second=burst_second,
-        burst_velocity=burst_velocity,
-        burst_friction_a=burst_friction_a,
-        viscous_a_per_deg_s=viscous_a_per_deg_s,
+        burst_second=run.burst_second,
+        burst_velocity=run.burst_velocity,
+        burst_friction_a=run.burst_friction_a,
+        viscous_a_per_deg_s=VISCOUS_A_PER_DEG_S,
         samples_per_day=current_samples_per_day,
     )
+    readings = run.readings
     order = sorted(range(len(readings)), key=lambda j: readings[j].measured_at)
+    scenarios = {scenario} if scenario else set()
+    if profile is not None:
+        scenarios.add(f"{profile}_wear")
     return SimulatedAxis(
         name=axis_name,
         drive=drive_overrides,
         readings=[readings[j] for j in order],
-        adjustments=adjustments,
+        adjustments=run.adjustments,
         current=current,
         truth={
             "t_s": truth_t_s,
-            "clearance_deg": truth_clearance,
+            "clearance_deg": run.truth_clearance,
             "backlash_deg": truth_backlash,
             "temperature_c": truth_temperature,
-            "wear_rate_deg_per_day": truth_rate,
-            "run_in_rate_deg_per_day": truth_run_in_rate,
-            "preload_deg": np.maximum(0.0, -truth_clearance),
+            "wear_rate_deg_per_day": run.truth_rate,
+            "run_in_rate_deg_per_day": run.truth_run_in_rate,
+            "preload_deg": np.maximum(0.0, -run.truth_clearance),
             "friction_current_a": friction_grid,
-            "reading_truth_deg": np.array([reading_truth[j] for j in order], dtype=float),
-            "reading_is_outlier": np.array([reading_outlier[j] for j in order], dtype=bool),
+            "reading_truth_deg": np.array([run.reading_truth[j] for j in order], dtype=float),
+            "reading_is_outlier": np.array([run.reading_outlier[j] for j in order], dtype=bool),
         },
-        thermal_deg_per_k=thermal_deg_per_k,
-        base_wear_rate_deg_per_day=base_rate,
-        shim_efficiency=shim_efficiency,
-        shim_thickness_at_as_of_mm=shim_mm,
+        thermal_deg_per_k=c.thermal_deg_per_k,
+        base_wear_rate_deg_per_day=c.base_rate,
+        shim_efficiency=c.shim_efficiency,
+        shim_thickness_at_as_of_mm=run.shim_mm,
         events=sorted(events, key=lambda e: e.at),
-        scenarios=frozenset({scenario} if scenario else ()),
+        scenarios=frozenset(scenarios),
     )
 
 
@@ -664,6 +864,7 @@ def simulate_fleet(
                 stale_from=stale_from,
                 scenario=_AXIS_SCENARIOS.get((head_index, axis_name)),
                 current_samples_per_day=current_samples_per_day,
+                profile=_AXIS_PROFILES.get((head_index, axis_name)),
             )
         scenarios = set().union(*(axis.scenarios for axis in axes.values()))
         if head_scenario:

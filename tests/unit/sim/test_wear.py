@@ -209,8 +209,13 @@ def test_limit_scenarios_at_as_of(fleet):
     assert over[1].truth_backlash_at_as_of_deg > over[1].limit_deg
     (near,) = _with_scenario(fleet, "near_limit")
     assert 0.8 * near[1].limit_deg < near[1].truth_backlash_at_as_of_deg <= near[1].limit_deg
-    plain = [axis for head, axis in _axes(fleet) if not axis.scenarios and not head.scenarios]
-    assert len(plain) >= 10
+    profiles = {"accelerating_wear", "plateau_wear"}  # an axis's own wear, not its sibling's
+    plain = [
+        axis
+        for head, axis in _axes(fleet)
+        if not axis.scenarios and not (head.scenarios - profiles)
+    ]
+    assert len(plain) >= 8  # 24 axes less the scenario, profile and stale-head ones
     assert all(axis.truth_backlash_at_as_of_deg < axis.limit_deg for axis in plain)
 
 
@@ -283,3 +288,20 @@ def test_as_of_must_be_zoned_and_is_converted_to_utc():
     zoned = sim.simulate_fleet(as_of=datetime(2026, 3, 1, 9, 0, tzinfo=cet), n_heads=1)
     utc = sim.simulate_fleet(as_of=AS_OF, n_heads=1)
     assert zoned[0].axes["A"].readings == utc[0].axes["A"].readings
+
+
+def test_wear_profiles_shape_the_wear_rate(fleet):
+    accelerating = [a for _, a in _with_scenario(fleet, "accelerating_wear")]
+    plateau = [a for _, a in _with_scenario(fleet, "plateau_wear")]
+    assert len(accelerating) == 1 and len(plateau) == 1
+    rate = accelerating[0].truth["wear_rate_deg_per_day"]
+    n = len(rate)
+    # End-of-life: the last tenth wears well over twice as fast as the first half on average.
+    assert rate[-n // 10 :].mean() > 2.0 * rate[: n // 2].mean()
+    flat = plateau[0].truth["wear_rate_deg_per_day"]
+    ratio = flat / np.median(flat)
+    assert (ratio < 0.2).sum() >= 90  # a plateau of 90-180 days at a tenth of the rate
+    rng = np.random.default_rng(0)
+    assert np.array_equal(sim.wear_profile_multiplier("steady", 10, rng), np.ones(10))
+    with pytest.raises(ValueError):
+        sim.wear_profile_multiplier("sawtooth", 10, rng)

@@ -32,7 +32,6 @@ PLAN_WITHIN_DAYS = 30.0
 DUE_WITHIN_DAYS = 7.0
 N_GRID = 80
 N_FAN = 48
-TRUNCATE_ACCEL = False
 FAN_MAX_DAYS = 2 * 365.0  # the fan's reach; a backlash is never below 0, so P10 is clipped there
 
 Status = Literal["unknown", "ok", "plan", "review", "due", "overdue"]
@@ -119,7 +118,7 @@ def _crossing_times(
     step += l00 * e[0]
     if dim == 3:
         # b gains the integral of a t over each cell: a dt^2 (k + 1/2).
-        accel = x0[:, 2:3] if not TRUNCATE_ACCEL else np.clip(x0[:, 2:3], 0.0, None)
+        accel = np.clip(x0[:, 2:3], 0.0, None)
         step += accel * (dt * dt * (np.arange(N_GRID, dtype=np.float32) + 0.5))
     level = np.empty((n_paths, N_GRID + 1), dtype=np.float32)
     level[:, 0] = x0[:, 0]

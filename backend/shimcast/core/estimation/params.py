@@ -87,8 +87,8 @@ class FilterParams:
     growth_change_sigma_deg_per_day: float = 3.0e-5
     accel_prior_sigma_deg_per_day2: float = 1.0e-7
     accel_q_deg2_per_day5: float = 1.0e-18
-    accel_enter_probability: float = 0.1
-    accel_leave_probability: float = 0.05
+    accel_enter_probability: float = 0.02
+    accel_leave_probability: float = 0.1
     adjust_after_sigma_deg: float = 0.0003
     adjust_removed_rel_sigma: float = 0.3
     min_readings_status: int = 2

@@ -71,6 +71,10 @@ class HistoryReadings(BaseModel):
     method: list[str]
     temperature_c: list[float | None]
     outlier: list[bool] = Field(description="The filter's gate refused the reading as an outlier.")
+    suspect: list[bool] = Field(
+        default_factory=list,
+        description="Gated, awaiting confirmation by a later reading (also flagged outlier).",
+    )
 
 
 class HistoryFiltered(BaseModel):
@@ -125,6 +129,9 @@ class HistoryOut(BaseModel):
     filtered: HistoryFiltered
     smoothed: HistorySmoothed
     steps: list[datetime] = Field(description="Times of confirmed level steps.")
+    growth_changes: list[datetime] = Field(
+        default_factory=list, description="Times of confirmed changes of the wear rate."
+    )
     adjustments: list[HistoryAdjustment]
     forecast: ForecastOut
     fan: HistoryFan | None

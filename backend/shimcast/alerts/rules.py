@@ -206,7 +206,8 @@ def readings_disagree(facts: AxisFacts) -> Finding:
         return Finding(False, reason="no suspect reading")
     return Finding(
         True,
-        f"{facts.label}: {facts.summary.n_suspects} reading(s) disagree with the estimate, awaiting "
+        f"{facts.label}: {facts.summary.n_suspects} reading(s) disagree with the estimate, "
+        "awaiting "
         "confirmation: re-measure",
         {"n_suspects": facts.summary.n_suspects},
     )

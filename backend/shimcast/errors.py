@@ -82,19 +82,28 @@ async def validation_error_handler(_request: Request, exc: RequestValidationErro
     return JSONResponse({"detail": detail}, status_code=status)
 
 
+def is_unavailable(exc: DBAPIError) -> bool:
+    return isinstance(exc, OperationalError) or exc.connection_invalidated
+
+
+def unavailable_response(exc: DBAPIError) -> JSONResponse:
+    """503 + ``Retry-After`` for an outage; any other database error is re-raised (a bug)."""
+    if not is_unavailable(exc):
+        raise exc
+    log.error("database unavailable: %s", exc.orig)
+    return JSONResponse(
+        {"detail": "database unavailable; nothing was stored, retry later"},
+        status_code=503,
+        headers={"Retry-After": "5"},
+    )
+
+
 async def database_unavailable_handler(_request: Request, exc: DBAPIError) -> JSONResponse:
     """The database is down or refused the transaction: nothing was stored, so say 503.
 
     Only a committed write answers 2xx, so a client that retries on 503 loses nothing.
     """
-    if isinstance(exc, OperationalError) or exc.connection_invalidated:
-        log.error("database unavailable: %s", exc.orig)
-        return JSONResponse(
-            {"detail": "database unavailable; nothing was stored, retry later"},
-            status_code=503,
-            headers={"Retry-After": "5"},
-        )
-    raise exc
+    return unavailable_response(exc)
 
 
 def install(app) -> None:

@@ -2,8 +2,12 @@
 
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from fastapi import FastAPI, Request
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from sqlalchemy import text
+from sqlalchemy.exc import DBAPIError
 
 from shimcast import __version__, csv_lists, errors
 from shimcast.alerts import outbox
@@ -16,6 +20,7 @@ from shimcast.connectors.runner import ConnectorRuntime
 from shimcast.database import make_engine, make_sessionmaker
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
+from shimcast.guard import RequestGuard
 from shimcast.jobs.router import router as jobs_router
 from shimcast.measurements.router import router as measurements_router
 from shimcast.observability.metrics import instrument_pool, mark_process_dead
@@ -71,8 +76,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.alerts_listener = listener
     errors.install(app)
     csv_lists.install(app)
-    app.add_middleware(RequestContextMiddleware)
-    for router in (
+    routers = (
         fleet_router,
         measurements_router,
         estimates_router,
@@ -83,12 +87,37 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         sources_router,
         metrics_router,
         web_router,
-    ):
+    )
+    for router in routers:
         app.include_router(router)
+    # Answers what the headers decide before a body is read.
+    app.add_middleware(RequestGuard, routes=[route for r in routers for route in r.routes])
+    # Outermost (added last): every answer, the guard's too, carries its X-Request-ID.
+    app.add_middleware(RequestContextMiddleware)
 
     @app.get("/api/v1/health", tags=["meta"])
     def health() -> dict[str, str]:
+        """Liveness: the process answers. Touches no database (see ``/api/v1/ready``)."""
         return {"status": "ok", "version": __version__}
+
+    def _database_answers() -> None:
+        with engine.connect() as connection:
+            connection.execute(text("SELECT 1"))
+
+    @app.get(
+        "/api/v1/ready",
+        tags=["meta"],
+        responses={503: {"description": "The database is unreachable; retry later."}},
+    )
+    async def ready(request: Request) -> dict[str, str]:
+        """Readiness: 200 when the database answers, else 503 with ``Retry-After``."""
+        try:
+            await run_in_threadpool(_database_answers)
+        except DBAPIError:
+            return JSONResponse(
+                {"detail": "database unreachable"}, status_code=503, headers={"Retry-After": "5"}
+            )
+        return {"status": "ready", "version": __version__}
 
     static = frontend_dir() / "static"
     if static.is_dir():

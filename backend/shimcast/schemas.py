@@ -1,15 +1,22 @@
-"""Types shared by every domain's schemas: finite floats, checked times, list pages."""
+"""Types shared by every domain's schemas: finite floats, checked times, safe text, list pages."""
 
 import re
-from datetime import UTC, datetime, timedelta
-from typing import Annotated, Generic, TypeVar
+from datetime import UTC, datetime, timedelta, timezone
+from typing import Annotated, Any, Generic, TypeVar
 
 from fastapi import Path, Query
-from pydantic import AfterValidator, AwareDatetime, BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic import (
+    AfterValidator,
+    AwareDatetime,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    field_validator,
+)
 
 from shimcast.core.units import ARCSEC_PER_DEG
 
-ISO_DATE = re.compile(r"^\d{4}-\d{2}-\d{2}")
 FUTURE_TOLERANCE = timedelta(days=1)
 """How far ahead of the server clock a measured time may lie (clock skew of a gateway)."""
 EARLIEST = datetime(2000, 1, 1, tzinfo=UTC)
@@ -38,10 +45,45 @@ BacklashDeg = Annotated[
 (calibrators report ″, the API takes °)."""
 
 
+ISO_TIME = re.compile(
+    r"(\d{4})-(\d{2})-(\d{2})[Tt ](\d{2}):(\d{2})(?::(\d{2})(?:[.,](\d{1,9}))?)?"
+    r"(?:([Zz])|([+-])(\d{2}):?(\d{2}))"
+)
+"""RFC 3339 / ISO 8601 extended: date, time to the minute or finer, and a zone ``Z``/``z`` or
+``±hh:mm`` (``±hhmm``). Zone offsets with seconds and basic-format dates are not ISO zones."""
+
+
+def parse_time(text: str) -> datetime:
+    """The one time parser of every endpoint (bodies, queries, bulk columns): an aware datetime.
+
+    Raises ValueError naming what is wrong; the caller attaches the field.
+    """
+    match = ISO_TIME.fullmatch(text)
+    if match is None:
+        raise ValueError("must be an ISO 8601 time with a zone, e.g. 2026-03-01T08:00:00Z")
+    year, month, day, hour, minute, second, fraction, utc, sign, off_h, off_m = match.groups()
+    if utc:
+        zone = UTC
+    else:
+        if int(off_h) > 23 or int(off_m) > 59:
+            raise ValueError("zone offset out of range")
+        offset = timedelta(hours=int(off_h), minutes=int(off_m))
+        zone = timezone(-offset if sign == "-" else offset)
+    micro = int((fraction or "0")[:6].ljust(6, "0"))
+    try:
+        return datetime(
+            int(year), int(month), int(day), int(hour), int(minute), int(second or 0), micro, zone
+        )
+    except ValueError as error:  # 2026-02-30, 25:00 …
+        raise ValueError(f"not a valid time: {error}") from None
+
+
 def _iso_text(value: object) -> object:
     # Pydantic would also take epoch numbers (and digit strings); the contract says ISO 8601.
-    if isinstance(value, datetime) or (isinstance(value, str) and ISO_DATE.match(value)):
+    if isinstance(value, datetime):
         return value
+    if isinstance(value, str):
+        return parse_time(value)
     raise ValueError("must be an ISO 8601 time with a zone")
 
 
@@ -84,8 +126,45 @@ MAX_ID = 2**31 - 1
 """Ids and offsets above this cannot exist (32-bit keys); they are rejected before any query."""
 
 
+FORBIDDEN_CHARS = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\ud800-\udfff]")
+"""Control characters (all but tab, line feed, carriage return), DEL, C1 controls and lone
+surrogates: no name, note or search holds them, and PostgreSQL text cannot store NUL."""
+
+
+def text_problem(value: str) -> str | None:
+    """Why ``value`` cannot be stored as text, or None. Used for bodies, queries and paths."""
+    found = FORBIDDEN_CHARS.search(value)
+    if found is None:
+        return None
+    code = ord(found.group())
+    return f"control character U+{code:04X} at position {found.start()} is not allowed"
+
+
+def _check_text(value: Any) -> Any:
+    if isinstance(value, str):
+        problem = text_problem(value)
+        if problem:
+            raise ValueError(problem)
+    elif isinstance(value, list | tuple):
+        for item in value:
+            _check_text(item)
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            _check_text(key)
+            _check_text(item)
+    return value
+
+
 class StrictModel(BaseModel):
+    """Every request body: unknown fields refused, and no string field holds control characters
+    (one validator for every field of every body, so no field can forget it)."""
+
     model_config = ConfigDict(extra="forbid")
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _no_control_characters(cls, value: Any) -> Any:
+        return _check_text(value)
 
 
 class OutModel(BaseModel):

@@ -2,6 +2,10 @@
 
 The scope is declared through ``Security`` so OpenAPI lists it in each operation's ``security``
 (OpenAPI 3.1 allows role names for bearer schemes). Ranked scopes: ``auth.service.grants``.
+
+On write routes the request guard (``shimcast.guard``) has already checked the key from the
+headers, before the body was read, and left it in ``request.state.api_key``; the dependency
+then reuses it instead of looking the key up again.
 """
 
 from collections.abc import Callable
@@ -11,9 +15,8 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer, SecurityS
 from sqlalchemy.orm import Session
 
 from shimcast.auth.models import ApiKey
-from shimcast.auth.service import find_key, grants
+from shimcast.auth.service import check_key
 from shimcast.database import SessionDep
-from shimcast.errors import Forbidden, Unauthorized
 
 bearer = HTTPBearer(
     auto_error=False,
@@ -24,35 +27,28 @@ READ_CREDENTIALS = Security(bearer, scopes=["read"])
 """The bearer credentials of a route that checks the read scope itself (a stream, a calendar
 feed); declared with the scope so OpenAPI names it."""
 HOW_TO_SEND = "send the key as 'Authorization: Bearer <key>'"
+GUARD_STATE = "api_key"
+"""``request.state`` attribute holding the (scope, key) the guard checked."""
 
 
 def authorise(request: Request, raw_key: str | None, scope: str, session: Session) -> ApiKey | None:
-    """The key of the request if it grants ``scope``; None for public read. 401/403 otherwise."""
-    if raw_key is None:
-        if scope == "read" and request.app.state.settings.public_read:
-            return None
-        header = request.headers.get("authorization")
-        detail = "missing API key; " + HOW_TO_SEND
-        if header:  # a key without the scheme, or another scheme: say how it is sent
-            detail = "the Authorization header is not a bearer token; " + HOW_TO_SEND
-        raise Unauthorized(detail)
-    key = find_key(session, raw_key)
-    if key is None:
-        raise Unauthorized("unknown API key")
-    if not grants(key.scope, scope):
-        raise Forbidden(f"this key's scope {key.scope!r} lacks {scope!r}")
-    return key
+    """The key (from the header or, for calendar feeds, a query) if it grants ``scope``; None
+    for public read. Raises ``Unauthorized`` (401) or ``Forbidden`` (403)."""
+    header = f"Bearer {raw_key}" if raw_key else request.headers.get("authorization")
+    return check_key(session, header, scope, request.app.state.settings.public_read)
 
 
 def _checked(
     request: Request,
     security_scopes: SecurityScopes,
     session: SessionDep,
-    credentials: HTTPAuthorizationCredentials | None = Security(bearer),
+    credentials: HTTPAuthorizationCredentials | None = Security(bearer),  # for OpenAPI
 ) -> ApiKey | None:
     (scope,) = security_scopes.scopes
-    raw_key = credentials.credentials if credentials is not None else None
-    return authorise(request, raw_key, scope, session)
+    checked = getattr(request.state, GUARD_STATE, None)
+    if checked is not None and checked[0] == scope:
+        return checked[1]
+    return authorise(request, None, scope, session)
 
 
 def require_scope(scope: str) -> Callable[..., ApiKey | None]:
@@ -62,4 +58,5 @@ def require_scope(scope: str) -> Callable[..., ApiKey | None]:
         return key
 
     dependency.__name__ = f"require_{scope}"
+    dependency.required_scope = scope  # read by the guard and the OpenAPI error declarations
     return dependency

@@ -1,4 +1,4 @@
-"""API keys: creation (shown once) and lookup by hash."""
+"""API keys: creation (shown once), lookup by hash, listing, revocation, and the scope check."""
 
 import hashlib
 import secrets
@@ -7,6 +7,8 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from shimcast.auth.models import ApiKey
+from shimcast.database import utcnow
+from shimcast.errors import Forbidden, Unauthorized
 
 SCOPES = ("read", "ingest", "maintain", "admin")
 KEY_PREFIX = "sck_"
@@ -33,6 +35,59 @@ def find_key(session: Session, raw_key: str) -> ApiKey | None:
     )
 
 
+def list_keys(session: Session) -> list[ApiKey]:
+    return list(session.scalars(select(ApiKey).order_by(ApiKey.id)))
+
+
+def revoke_keys(session: Session, name: str) -> int:
+    """Revoke every live key named ``name``; returns how many were revoked."""
+    rows = session.scalars(
+        select(ApiKey).where(ApiKey.name == name, ApiKey.revoked_at.is_(None))
+    ).all()
+    now = utcnow()
+    for row in rows:
+        row.revoked_at = now
+    session.commit()
+    return len(rows)
+
+
 def grants(key_scope: str, needed: str) -> bool:
     """``admin`` implies every scope; any other scope grants itself and ``read``."""
     return key_scope == "admin" or key_scope == needed or needed == "read"
+
+
+def bearer_token(authorization: str | None) -> str | None:
+    """The key of an ``Authorization: Bearer <key>`` header (scheme case-insensitive), or None."""
+    if not authorization:
+        return None
+    scheme, _, token = authorization.partition(" ")
+    token = token.strip()
+    if scheme.lower() != "bearer" or not token:
+        return None
+    return token
+
+
+HOW_TO_SEND = "send the key as 'Authorization: Bearer <key>'"
+
+
+def check_key(
+    session: Session, authorization: str | None, needed: str, public_read: bool
+) -> ApiKey | None:
+    """The key of an ``Authorization`` header allowed to do ``needed``; None for a public read.
+
+    Raises ``Unauthorized`` without a (known, live) bearer key, ``Forbidden`` without the scope.
+    """
+    raw_key = bearer_token(authorization)
+    if raw_key is None:
+        if needed == "read" and public_read:
+            return None
+        detail = "missing API key; " + HOW_TO_SEND
+        if authorization:  # a key without the scheme, or another scheme: say how it is sent
+            detail = "the Authorization header is not a bearer token; " + HOW_TO_SEND
+        raise Unauthorized(detail)
+    key = find_key(session, raw_key)
+    if key is None:
+        raise Unauthorized("unknown API key")
+    if not grants(key.scope, needed):
+        raise Forbidden(f"this key's scope {key.scope!r} lacks {needed!r}")
+    return key

@@ -14,7 +14,6 @@ The coverage factor of the standard (2, i.e. "± 2 s") is fixed, as the standard
 from __future__ import annotations
 
 import csv
-import io
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -338,7 +337,9 @@ def parse_positioning_csv(text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
     samples: dict[int, dict[str, dict[float, float]]] = {1: {}, -1: {}}
     targets: set[float] = set()
     first_data_seen = False
-    for line_no, row in enumerate(csv.reader(io.StringIO(text)), start=1):
+    # splitlines() ends a line at LF, CRLF and a lone CR alike (old Mac exports); the csv module
+    # refuses a bare CR inside what it takes for one line.
+    for line_no, row in enumerate(csv.reader(text.splitlines()), start=1):
         cells = [cell.strip() for cell in row]
         if not cells or all(cell == "" for cell in cells) or cells[0].startswith("#"):
             continue

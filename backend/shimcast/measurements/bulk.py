@@ -8,14 +8,13 @@ tuples is the cost this avoids: binary COPY rows are assembled as one structured
 import json
 import math
 from dataclasses import dataclass
-from datetime import datetime
 
 import numpy as np
 import orjson
 from sqlalchemy.orm import Session
 
 from shimcast.errors import DomainError, problem
-from shimcast.schemas import EARLIEST, FUTURE_TOLERANCE
+from shimcast.schemas import EARLIEST, FUTURE_TOLERANCE, parse_time
 
 OPTIONAL_COLUMNS = ("position_deg", "velocity_deg_s", "load_pct")
 SAMPLE_COLUMNS = ("current_a", *OPTIONAL_COLUMNS)
@@ -24,6 +23,7 @@ MAX_ABS_CURRENT_A = 10_000.0
 MAX_ABS_ANGLE_DEG = 1e7
 MAX_ABS_VELOCITY_DEG_S = 1e5
 EARLIEST_T_S = EARLIEST.timestamp()
+JSON_TOO_DEEP = "JSON nested too deeply"
 
 
 class BatchError(DomainError):
@@ -56,12 +56,16 @@ def _load(raw: bytes, allowed: tuple[str, ...]) -> dict:
     try:
         body = orjson.loads(raw)
     except orjson.JSONDecodeError as error:
+        if "depth limit" in str(error):
+            raise BatchError(400, [], JSON_TOO_DEEP, "json_too_deep") from None
         # orjson refuses the NaN/Infinity literals Python's json accepts; parse again with json so
         # that the column check below names the field holding them.
         try:
             body = json.loads(raw)
         except ValueError:
             raise BatchError(422, [], f"invalid JSON: {error}", "json_invalid") from None
+        except RecursionError:
+            raise BatchError(400, [], JSON_TOO_DEEP, "json_too_deep") from None
     if not isinstance(body, dict):
         raise BatchError(422, [], "the body must be a JSON object of columns", "dict_type")
     unknown = sorted(set(body) - set(allowed))
@@ -102,12 +106,9 @@ def _parse_iso(index: int, value) -> float:
     if not isinstance(value, str):
         raise BatchError(422, ["t", index], "mix of ISO times and epoch seconds", "datetime_type")
     try:
-        moment = datetime.fromisoformat(value)
-    except ValueError:
-        raise BatchError(422, ["t", index], "not an ISO 8601 time", "datetime_parsing") from None
-    if moment.tzinfo is None:
-        raise BatchError(422, ["t", index], "time has no zone", "timezone_aware")
-    return moment.timestamp()
+        return parse_time(value).timestamp()
+    except ValueError as error:
+        raise BatchError(422, ["t", index], str(error), "datetime_parsing") from None
 
 
 def _time_column(values: list, now_s: float) -> np.ndarray:

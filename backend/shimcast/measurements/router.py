@@ -13,8 +13,9 @@ from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
 from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
 from shimcast.database import SessionDep
-from shimcast.errors import TooLarge, Unprocessable, problem
+from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.dependencies import AxisDep
+from shimcast.guard import body_limit
 from shimcast.measurements import service
 from shimcast.measurements.bulk import (
     MAX_ABS_ANGLE_DEG,
@@ -24,6 +25,7 @@ from shimcast.measurements.bulk import (
 )
 from shimcast.measurements.models import BacklashMeasurement, PositioningRun, ShimAdjustment
 from shimcast.measurements.schemas import (
+    MAX_BACKLASH_ROWS,
     AdjustmentIn,
     AdjustmentOut,
     BacklashAccepted,
@@ -48,7 +50,21 @@ ingest = [Depends(require_scope("ingest"))]
 maintain = [Depends(require_scope("maintain"))]
 
 
+# Byte caps checked before the body is read, sized for each route's row limit with room for
+# pretty-printed JSON (an ISO time, four numbers and a 128-character key fit in 400 bytes).
+BACKLASH_BYTES_PER_ROW = 800
+CURRENT_BYTES_PER_SAMPLE = 200
+ENCODER_BYTES_PER_SAMPLE = 200
+POSITIONING_BODY_LIMIT = 8 * 1024 * 1024
+"""1,000 targets × 2 × 100 runs of deviations at ~20 characters each fit in 8 MiB."""
+
+
+def current_body_limit(settings) -> int:
+    return settings.max_current_samples_per_request * CURRENT_BYTES_PER_SAMPLE
+
+
 @router.post("/backlash", status_code=201, dependencies=ingest)
+@body_limit(MAX_BACKLASH_ROWS * BACKLASH_BYTES_PER_ROW)
 def post_backlash(axis: AxisDep, body: BacklashBatch, session: SessionDep) -> BacklashAccepted:
     return BacklashAccepted(**pipeline.add_backlash(session, axis, body.measurements)._asdict())
 
@@ -78,6 +94,7 @@ def _ingest_current(session: Session, axis, raw: bytes, settings) -> int:
         }
     },
 )
+@body_limit(current_body_limit)
 async def post_current(axis: AxisDep, request: Request, session: SessionDep) -> CurrentAccepted:
     """Columnar motor-current samples; parsed and written on the bulk path (see ``bulk``)."""
     raw = await request.body()
@@ -106,6 +123,7 @@ def get_current_series(
 
 
 @router.post("/positioning", status_code=201, dependencies=ingest)
+@body_limit(POSITIONING_BODY_LIMIT)
 def post_positioning(axis: AxisDep, body: PositioningIn, session: SessionDep) -> PositioningOut:
     return pipeline.add_positioning(session, axis, body)
 
@@ -125,6 +143,7 @@ MAX_CSV_BYTES = 5_000_000
         }
     },
 )
+@body_limit(MAX_CSV_BYTES)
 async def post_positioning_csv(
     axis: AxisDep,
     request: Request,
@@ -133,9 +152,7 @@ async def post_positioning_csv(
     temperature_c: Annotated[float | None, Query(ge=-40, le=150, allow_inf_nan=False)] = None,
 ) -> PositioningOut:
     """The same evaluation from the CSV export of calibrator software."""
-    raw = await request.body()
-    if len(raw) > MAX_CSV_BYTES:
-        raise TooLarge(f"CSV over {MAX_CSV_BYTES} bytes")
+    raw = await request.body()  # at most MAX_CSV_BYTES: the guard cut off anything longer
     try:
         targets, forward, backward = parse_positioning_csv(raw.decode("utf-8-sig"))
     except UnicodeDecodeError:
@@ -201,6 +218,7 @@ def _ingest_encoder_samples(session, axis, raw, detector_options):
         }
     },
 )
+@body_limit(MAX_ENCODER_SAMPLES * ENCODER_BYTES_PER_SAMPLE)
 async def post_encoder_samples(
     axis: AxisDep,
     request: Request,

@@ -1,0 +1,196 @@
+"""The request guard: a pure ASGI middleware that answers from the request line and headers alone
+whatever can be answered before the body is read.
+
+FastAPI parses a body before any dependency runs, so a 100 MB body without a key would be read and
+parsed before its 401. The guard runs first, for every request:
+
+1. text in the path and the query: control characters are a 422 naming the parameter;
+2. on write methods: ``Content-Length`` above the route's byte cap is a 413, then the key is
+   checked from ``Authorization`` (401/403) — both before a byte of the body is read;
+3. the body is then read up to the cap (a chunked body is cut off with 413 as soon as it passes
+   it) and handed to the route as read, so nothing downstream can read more.
+
+A route's cap is set with :func:`body_limit` on its endpoint; routes without one get
+:data:`DEFAULT_BODY_LIMIT` (small JSON). Starlette's ``BaseHTTPMiddleware`` is not used: it would
+buffer and re-wrap streams this must control.
+"""
+
+from collections.abc import Callable, Sequence
+from urllib.parse import parse_qsl
+
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse
+from sqlalchemy.exc import DBAPIError
+from starlette.datastructures import Headers
+from starlette.routing import BaseRoute, Match
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from shimcast import errors
+from shimcast.auth.dependencies import GUARD_STATE
+from shimcast.auth.service import check_key
+from shimcast.config import Settings
+from shimcast.schemas import text_problem
+
+WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+DEFAULT_BODY_LIMIT = 64 * 1024
+"""Bytes of a request body on routes without their own cap: heads, drives, adjustments, acks,
+webhooks and the public calculator are small JSON objects."""
+BODY_LIMIT_ATTR = "body_limit_bytes"
+ROUTE_STATE = "route"
+"""``request.state`` attribute: (action, target) of the matched write, for the audit log."""
+
+Limit = int | Callable[[Settings], int]
+
+
+def body_limit(limit: Limit):
+    """Decorator for an endpoint: its request body may hold at most ``limit`` bytes (an int, or
+    a function of the settings when the cap follows a configurable row limit)."""
+
+    def mark(endpoint):
+        setattr(endpoint, BODY_LIMIT_ATTR, limit)
+        return endpoint
+
+    return mark
+
+
+def route_body_limit(route, settings: Settings) -> int:
+    limit = getattr(getattr(route, "endpoint", None), BODY_LIMIT_ATTR, DEFAULT_BODY_LIMIT)
+    return limit(settings) if callable(limit) else limit
+
+
+def required_scope(route) -> str | None:
+    """The scope a route's ``require_scope`` dependency asks for, found in its dependency tree."""
+    stack = list(getattr(getattr(route, "dependant", None), "dependencies", ()))
+    while stack:
+        dependant = stack.pop()
+        scope = getattr(dependant.call, "required_scope", None)
+        if scope is not None:
+            return scope
+        stack.extend(dependant.dependencies)
+    return None
+
+
+class BodyTooLarge(Exception):
+    pass
+
+
+def _problem(status: int, loc: list, msg: str, kind: str) -> JSONResponse:
+    return JSONResponse({"detail": [{"loc": loc, "msg": msg, "type": kind}]}, status_code=status)
+
+
+def _too_large(limit: int) -> JSONResponse:
+    return _problem(413, ["body"], f"request body over {limit} bytes", "too_large")
+
+
+def _match(routes, scope: Scope):
+    partial = None
+    for route in routes:
+        match, child = route.matches(scope)
+        if match is Match.FULL:
+            return route, child.get("path_params", {})
+        if match is Match.PARTIAL and partial is None:
+            partial = (route, child.get("path_params", {}))
+    return partial or (None, {})
+
+
+def text_problems(scope: Scope, path_params: dict) -> JSONResponse | None:
+    """422 for control characters in a path parameter or a query parameter (name or value)."""
+    for name, value in path_params.items():
+        if isinstance(value, str) and (problem := text_problem(value)):
+            return _problem(422, ["path", name], problem, "value_error")
+    query = scope.get("query_string", b"").decode("latin-1")
+    for name, value in parse_qsl(query, keep_blank_values=True):
+        problem = text_problem(name) or text_problem(value)
+        if problem:
+            return _problem(422, ["query", name], problem, "value_error")
+    return None
+
+
+async def read_body(receive: Receive, limit: int) -> bytes:
+    """The whole body, or :class:`BodyTooLarge` as soon as it passes ``limit`` bytes."""
+    chunks, size = [], 0
+    while True:
+        message = await receive()
+        if message["type"] == "http.disconnect":
+            break
+        chunk = message.get("body", b"")
+        size += len(chunk)
+        if size > limit:
+            raise BodyTooLarge
+        chunks.append(chunk)
+        if not message.get("more_body", False):
+            break
+    return b"".join(chunks)
+
+
+def replay(body: bytes, receive: Receive) -> Receive:
+    """A ``receive`` that hands out the body already read, then defers to the server's."""
+    sent = False
+
+    async def replayed() -> Message:
+        nonlocal sent
+        if not sent:
+            sent = True
+            return {"type": "http.request", "body": body, "more_body": False}
+        return await receive()
+
+    return replayed
+
+
+def _check_key(app, headers: Headers, needed: str):
+    with app.state.sessionmaker() as session:
+        return check_key(
+            session, headers.get("authorization"), needed, app.state.settings.public_read
+        )
+
+
+class RequestGuard:
+    """``routes``: the API's routes (``APIRoute``s with their full paths), matched here the way the
+    router will match them, so the guard knows the route's cap and scope before it runs."""
+
+    def __init__(self, app: ASGIApp, routes: Sequence[BaseRoute]):
+        self.app = app
+        self.routes = list(routes)
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        app = scope["app"]
+        route, path_params = _match(self.routes, scope)
+        refused = text_problems(scope, path_params)
+        if refused is not None:
+            await refused(scope, receive, send)
+            return
+        if scope["method"] not in WRITE_METHODS or route is None:
+            await self.app(scope, receive, send)
+            return
+
+        limit = route_body_limit(route, app.state.settings)
+        headers = Headers(scope=scope)
+        length = headers.get("content-length")
+        if length is not None and (not length.isdigit() or int(length) > limit):
+            await _too_large(limit)(scope, receive, send)
+            return
+        state = scope.setdefault("state", {})
+        state[ROUTE_STATE] = (f"{scope['method']} {getattr(route, 'path', '')}", scope["path"])
+        needed = required_scope(route)
+        if needed is not None:
+            try:
+                key = await run_in_threadpool(_check_key, app, headers, needed)
+            except errors.DomainError as error:  # Unauthorized, Forbidden
+                response = JSONResponse(
+                    {"detail": error.detail}, status_code=error.status, headers=error.headers
+                )
+                await response(scope, receive, send)
+                return
+            except DBAPIError as error:
+                await errors.unavailable_response(error)(scope, receive, send)
+                return
+            state[GUARD_STATE] = (needed, key)
+        try:
+            body = await read_body(receive, limit)
+        except BodyTooLarge:
+            await _too_large(limit)(scope, receive, send)
+            return
+        await self.app(scope, replay(body, receive), send)

@@ -66,10 +66,46 @@ def keys_create(
 
     if scope not in SCOPES:
         raise typer.BadParameter(f"choose one of {', '.join(SCOPES)}", param_hint="--scope")
+    from shimcast.audit.service import record
+
     with _sessionmaker()() as session:
+        record(session, "cli", "admin", "keys create", f"{name} ({scope})")
         row, raw_key = create_key(session, scope, name)
     typer.echo(f"created key {row.prefix}… scope={row.scope} name={row.name!r}", err=True)
     typer.echo(raw_key)
+
+
+@keys_app.command("list")
+def keys_list(
+    all_keys: Annotated[bool, typer.Option("--all", help="Include revoked keys.")] = False,
+) -> None:
+    """List keys: prefix, scope, name, created and revoked times (never the key itself)."""
+    from shimcast.auth.service import list_keys
+
+    with _sessionmaker()() as session:
+        rows = [r for r in list_keys(session) if all_keys or r.revoked_at is None]
+    typer.echo(f"{'prefix':<12} {'scope':<9} {'created':<20} {'revoked':<20} name")
+    for row in rows:
+        created = row.created_at.strftime("%Y-%m-%dT%H:%M:%SZ")
+        revoked = row.revoked_at.strftime("%Y-%m-%dT%H:%M:%SZ") if row.revoked_at else "-"
+        typer.echo(f"{row.prefix:<12} {row.scope:<9} {created:<20} {revoked:<20} {row.name}")
+
+
+@keys_app.command("revoke")
+def keys_revoke(name: Annotated[str, typer.Argument(help="The name the key was created with.")]):
+    """Revoke every live key with this name: requests with it get 401 from now on."""
+    from shimcast.audit.service import record
+    from shimcast.auth.service import revoke_keys
+
+    with _sessionmaker()() as session:
+        n = revoke_keys(session, name)
+        if n:
+            record(session, "cli", "admin", "keys revoke", name)
+        session.commit()
+    if n == 0:
+        typer.echo(f"no live key named {name!r}", err=True)
+        raise typer.Exit(1)
+    typer.echo(f"revoked {n} key{'s' if n > 1 else ''} named {name!r}")
 
 
 class StoppableServer(uvicorn.Server):

@@ -15,7 +15,14 @@ class Settings(BaseSettings):
         default=False,
         description="Serve read-scope endpoints without a key (the demo sets it to true).",
     )
-    max_current_samples_per_request: int = 100_000
+    max_current_samples_per_request: int = Field(
+        default=100_000, ge=1, le=1_000_000, description="Larger current batches get 413."
+    )
+    idempotency_retention_s: float = Field(
+        default=86_400.0,
+        ge=86_400.0,
+        description="Idempotency-Key answers are kept at least this long (24 h or more).",
+    )
     frontend_dir: str | None = None
     current_retention_days: float | None = Field(
         default=None,

@@ -74,9 +74,19 @@ def make_sessionmaker(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(bind=engine, expire_on_commit=False)
 
 
+AUDIT_INFO = "audit"
+"""``request.state`` and ``Session.info`` key of a write request's audit context (see
+``shimcast.audit.service``): the request guard sets it, the first commit records it."""
+
+
 def get_session(request: Request) -> Iterator[Session]:
-    """FastAPI dependency: one session per request from the app's engine, closed afterwards."""
+    """FastAPI dependency: one session per request from the app's engine, closed afterwards.
+
+    A write request's session carries its audit context, so its commit is audited."""
     with request.app.state.sessionmaker() as session:
+        audit = getattr(request.state, AUDIT_INFO, None)
+        if audit is not None:
+            session.info[AUDIT_INFO] = dict(audit)
         yield session
 
 

@@ -29,6 +29,7 @@ from shimcast import errors
 from shimcast.auth.dependencies import GUARD_STATE
 from shimcast.auth.service import check_key
 from shimcast.config import Settings
+from shimcast.database import AUDIT_INFO
 from shimcast.schemas import text_problem
 
 WRITE_METHODS = frozenset({"POST", "PUT", "PATCH", "DELETE"})
@@ -36,8 +37,6 @@ DEFAULT_BODY_LIMIT = 64 * 1024
 """Bytes of a request body on routes without their own cap: heads, drives, adjustments, acks,
 webhooks and the public calculator are small JSON objects."""
 BODY_LIMIT_ATTR = "body_limit_bytes"
-ROUTE_STATE = "route"
-"""``request.state`` attribute: (action, target) of the matched write, for the audit log."""
 
 Limit = int | Callable[[Settings], int]
 
@@ -173,7 +172,6 @@ class RequestGuard:
             await _too_large(limit)(scope, receive, send)
             return
         state = scope.setdefault("state", {})
-        state[ROUTE_STATE] = (f"{scope['method']} {getattr(route, 'path', '')}", scope["path"])
         needed = required_scope(route)
         if needed is not None:
             try:
@@ -188,6 +186,13 @@ class RequestGuard:
                 await errors.unavailable_response(error)(scope, receive, send)
                 return
             state[GUARD_STATE] = (needed, key)
+            state[AUDIT_INFO] = {
+                "key_name": (key.name or key.prefix) if key is not None else "public",
+                "key_prefix": key.prefix if key is not None else None,
+                "scope": needed,
+                "action": f"{scope['method']} {getattr(route, 'path', '')}",
+                "target": scope["path"],
+            }
         try:
             body = await read_body(receive, limit)
         except BodyTooLarge:

@@ -14,6 +14,7 @@ from shimcast.alerts import outbox
 from shimcast.alerts.fanout import Listener
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.router import router as alerts_router
+from shimcast.audit.router import router as audit_router
 from shimcast.calc.router import router as calc_router
 from shimcast.config import Settings, get_settings
 from shimcast.connectors.runner import ConnectorRuntime
@@ -21,6 +22,7 @@ from shimcast.database import make_engine, make_sessionmaker
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.guard import RequestGuard
+from shimcast.idempotency.middleware import IdempotencyMiddleware
 from shimcast.jobs.router import router as jobs_router
 from shimcast.measurements.router import router as measurements_router
 from shimcast.observability.metrics import instrument_pool, mark_process_dead
@@ -86,10 +88,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         calc_router,
         sources_router,
         metrics_router,
+        audit_router,
         web_router,
     )
     for router in routers:
         app.include_router(router)
+    app.add_middleware(IdempotencyMiddleware)  # inside the guard: bodies capped, keys checked
     # Answers what the headers decide before a body is read.
     app.add_middleware(RequestGuard, routes=[route for r in routers for route in r.routes])
     # Outermost (added last): every answer, the guard's too, carries its X-Request-ID.

@@ -8,10 +8,12 @@ from shimcast.alerts.models import (
     WebhookDelivery,
     WebhookSubscription,
 )
+from shimcast.audit.models import AuditEntry
 from shimcast.auth.models import ApiKey
 from shimcast.database import Base
 from shimcast.estimates.models import AxisEstimate, FilterTuning
 from shimcast.fleet.models import Axis, Head
+from shimcast.idempotency.models import IdempotencyRecord
 from shimcast.jobs.models import MaintenanceJob
 from shimcast.measurements.models import (
     BacklashMeasurement,
@@ -29,12 +31,14 @@ __all__ = [
     "AlertEvent",
     "AlertSilence",
     "ApiKey",
+    "AuditEntry",
     "Axis",
     "AxisEstimate",
     "BacklashMeasurement",
     "CurrentDay",
     "FilterTuning",
     "Head",
+    "IdempotencyRecord",
     "MaintenanceJob",
     "PositioningRun",
     "ShimAdjustment",

@@ -81,7 +81,11 @@ def test_positioning_csv_upload(client, auth, head):
         headers={**auth["ingest"], "Content-Type": "text/csv"},
     )
     assert response.status_code == 201, response.text
-    json_run = client.post(f"{BASE}/positioning", json=RUN, headers=auth["ingest"]).json()
+    # The same run at the same time is a duplicate of the stored one (natural key): 409.
+    again = client.post(f"{BASE}/positioning", json=RUN, headers=auth["ingest"])
+    assert again.status_code == 409, again.text
+    later = {**RUN, "measured_at": (datetime.fromisoformat(WHEN) + timedelta(hours=1)).isoformat()}
+    json_run = client.post(f"{BASE}/positioning", json=later, headers=auth["ingest"]).json()
     assert response.json()["figures"] == pytest.approx(json_run["figures"])
     bad = "\n".join([*lines[:3], "90,1,sideways,0.001", *lines[4:]])
     rejected = client.post(

@@ -55,6 +55,9 @@ class Alert(Base):
     acknowledged_at: Mapped[datetime | None] = mapped_column(nullable=True)
     acknowledged_by: Mapped[str | None] = mapped_column(String(200), nullable=True)
     ack_note: Mapped[str | None] = mapped_column(Text, nullable=True)
+    notes: Mapped[list | None] = mapped_column(
+        JSON, nullable=True, default=list, doc="every ack note in order: {at, by, note}"
+    )
     resolved_at: Mapped[datetime | None] = mapped_column(nullable=True)
 
 

@@ -21,6 +21,12 @@ Rule = Literal[
 DeliveryStatus = Literal["pending", "delivered", "dead"]
 
 
+class AlertNote(BaseModel):
+    at: datetime
+    by: str | None
+    note: str
+
+
 class AlertOut(BaseModel):
     id: int
     rule: str
@@ -34,7 +40,10 @@ class AlertOut(BaseModel):
     updated_at: datetime | None = None
     acknowledged_at: datetime | None = None
     acknowledged_by: str | None = None
-    ack_note: str | None = None
+    ack_note: str | None = Field(default=None, description="The note given with the ack.")
+    notes: list[AlertNote] = Field(
+        default_factory=list, description="Every note, oldest first: later acks append theirs."
+    )
     resolved_at: datetime | None = None
     details: dict
 
@@ -55,6 +64,7 @@ def alert_json(alert, serial: str, axis_name: str, site: str | None) -> dict:
         acknowledged_at=alert.acknowledged_at,
         acknowledged_by=alert.acknowledged_by,
         ack_note=alert.ack_note,
+        notes=alert.notes or [],
         resolved_at=alert.resolved_at,
         details=alert.details or {},
     ).model_dump(mode="json")

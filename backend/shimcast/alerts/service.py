@@ -67,20 +67,28 @@ def get_alert(session: Session, alert_id: int) -> dict:
 
 
 def acknowledge(session: Session, alert_id: int, who: str | None, note: str | None) -> dict:
-    """firing → acknowledged; acknowledging an acknowledged alert changes nothing; resolved: 409."""
+    """firing → acknowledged. A later ack of an acknowledged alert appends its note to the
+    alert's notes (without a note it changes nothing); a resolved alert: 409."""
     alert = session.scalar(select(Alert).where(Alert.id == alert_id).with_for_update())
     if alert is None:
         raise NotFound(f"no alert {alert_id}")
     if alert.status == "resolved":
         raise Conflict(f"alert {alert_id} is already resolved")
+    now = utcnow()
+    changed = bool(note) or alert.status == "firing"
+    if note:
+        entry = {"at": now.isoformat(), "by": who, "note": note}
+        alert.notes = [*(alert.notes or []), entry]  # a new list: JSON columns track assignment
     if alert.status == "firing":
-        now = utcnow()
         alert.status = "acknowledged"
         alert.acknowledged_at = now
         alert.acknowledged_by = who
         alert.ack_note = note
         alert.updated_at = now
         emit(session, session.get(Axis, alert.axis_id), alert, "alert.acknowledged", now)
+    elif note:
+        alert.updated_at = now
+    if changed:
         session.commit()
     return get_alert(session, alert_id)
 

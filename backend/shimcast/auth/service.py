@@ -40,14 +40,13 @@ def list_keys(session: Session) -> list[ApiKey]:
 
 
 def revoke_keys(session: Session, name: str) -> int:
-    """Revoke every live key named ``name``; returns how many were revoked."""
+    """Revoke every live key named ``name`` (the caller commits); returns how many."""
     rows = session.scalars(
         select(ApiKey).where(ApiKey.name == name, ApiKey.revoked_at.is_(None))
     ).all()
     now = utcnow()
     for row in rows:
         row.revoked_at = now
-    session.commit()
     return len(rows)
 
 

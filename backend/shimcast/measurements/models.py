@@ -23,6 +23,10 @@ class BacklashMeasurement(Base):
     __tablename__ = "backlash_measurements"
     __table_args__ = (
         UniqueConstraint("axis_id", "key", name="uq_backlash_measurements_axis_key"),
+        # The natural key: one reading per axis, time and method (migration 0010).
+        UniqueConstraint(
+            "axis_id", "measured_at", "method", name="uq_backlash_measurements_axis_time_method"
+        ),
         Index("ix_backlash_measurements_axis_time", "axis_id", "measured_at"),
     )
 

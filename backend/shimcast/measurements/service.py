@@ -10,14 +10,14 @@ from datetime import UTC, datetime
 from typing import Annotated, NamedTuple
 
 from fastapi import Query
-from sqlalchemy import func, insert, select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from shimcast.core.estimation import daily_friction_features
 from shimcast.core.iso230 import PositioningInputError, evaluate
 from shimcast.core.reversals import detect_reversals, readings_from_reversals
 from shimcast.database import utcnow
-from shimcast.errors import Unprocessable, problem
+from shimcast.errors import Conflict, Unprocessable, problem
 from shimcast.fleet.models import Axis
 from shimcast.fleet.service import drive_of
 from shimcast.measurements.bulk import CurrentBatch, write_current_batch
@@ -67,15 +67,14 @@ def page(session: Session, model, axis: Axis, window: ListWindow) -> Page:
     return Page(total=total, items=rows)
 
 
-def _insert_skipping_known_keys(session: Session):
-    """INSERT … ON CONFLICT (axis_id, key) DO NOTHING, in the session's dialect."""
+def _insert_skipping_duplicates(session: Session):
+    """INSERT … ON CONFLICT DO NOTHING, in the session's dialect: a row that repeats a stored
+    idempotency ``key`` or the natural key (axis, ``measured_at``, ``method``) is skipped."""
     if session.get_bind().dialect.name == "postgresql":
         from sqlalchemy.dialects.postgresql import insert as dialect_insert
     else:
         from sqlalchemy.dialects.sqlite import insert as dialect_insert
-    return dialect_insert(BacklashMeasurement).on_conflict_do_nothing(
-        index_elements=["axis_id", "key"]
-    )
+    return dialect_insert(BacklashMeasurement).on_conflict_do_nothing()
 
 
 class StoredBacklash(NamedTuple):
@@ -90,35 +89,37 @@ def add_backlash(
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
 ) -> StoredBacklash:
-    """Store readings, skipping those whose idempotency ``key`` is already stored.
+    """Store readings, skipping duplicates: the readings stored, how many were duplicates and
+    where the stored ones were in the batch.
 
-    Returns the readings stored, how many were duplicates and where the stored ones were in
-    the batch.
-
-    The database decides what is a duplicate (ON CONFLICT DO NOTHING on the axis's keys), so a
-    gateway's retries racing each other are counted as duplicates, never fail. ``spreads``
-    (aligned with ``rows``) keeps the robust spread of aggregated readings. The caller commits.
+    A duplicate repeats a stored (or earlier in the batch) idempotency ``key`` or natural key
+    (axis, ``measured_at``, ``method``). The database decides (unique constraints, ON CONFLICT
+    DO NOTHING), so a gateway's retries racing each other are counted as duplicates, never
+    fail. ``spreads`` (aligned with ``rows``) keeps the robust spread of aggregated readings.
+    The caller commits.
     """
     now = utcnow()
     values: list[dict] = []
     keys_in_batch: set[str] = set()
     index_of: dict[int, int] = {}
+    natural_in_batch: set[tuple] = set()
     for i, (row, spread) in enumerate(zip(rows, spreads or [None] * len(rows), strict=True)):
+        natural = (row.measured_at, row.method)
+        if natural in natural_in_batch or (row.key is not None and row.key in keys_in_batch):
+            continue
+        natural_in_batch.add(natural)
         if row.key is not None:
-            if row.key in keys_in_batch:
-                continue
             keys_in_batch.add(row.key)
         value = {**row.model_dump(), "axis_id": axis.id, "spread_deg": spread, "created_at": now}
         index_of[id(value)] = i
         values.append(value)
-    keyed = [v for v in values if v["key"] is not None]
-    fresh = [v for v in values if v["key"] is None]
-    if fresh:
-        session.execute(insert(BacklashMeasurement), fresh)
-    if keyed:
-        statement = _insert_skipping_known_keys(session).returning(BacklashMeasurement.key)
-        stored = set(session.scalars(statement, keyed))
-        fresh += [v for v in keyed if v["key"] in stored]
+    fresh: list[dict] = []
+    if values:
+        statement = _insert_skipping_duplicates(session).returning(
+            BacklashMeasurement.measured_at, BacklashMeasurement.method
+        )
+        stored = {tuple(row) for row in session.execute(statement, values)}
+        fresh = [v for v in values if (v["measured_at"], v["method"]) in stored]
     metrics.count_on_commit(session, metrics.READINGS_INGESTED, len(fresh))
     return StoredBacklash(
         [BacklashMeasurement(**v) for v in fresh],
@@ -321,19 +322,25 @@ def add_positioning(
     )
     session.add(run)
     session.flush()
-    reading = BacklashMeasurement(
-        axis_id=axis.id,
-        measured_at=body.measured_at,
+    values = {
+        "axis_id": axis.id,
+        "measured_at": body.measured_at,
         # Lost motion makes x̄↑ − x̄↓ negative or positive depending on the sign convention of the
         # calibrator; the clearance is its magnitude.
-        backlash_deg=min(abs(evaluation.figures["mean_reversal_value_deg"]), 0.999999),
-        method="iso230_2",
-        temperature_c=body.temperature_c,
-        positioning_run_id=run.id,
-        spread_deg=abs(evaluation.figures["reversal_value_deg"]),
-    )
-    session.add(reading)
-    session.flush()
+        "backlash_deg": min(abs(evaluation.figures["mean_reversal_value_deg"]), 0.999999),
+        "method": "iso230_2",
+        "temperature_c": body.temperature_c,
+        "positioning_run_id": run.id,
+        "spread_deg": abs(evaluation.figures["reversal_value_deg"]),
+        "created_at": utcnow(),
+    }
+    statement = _insert_skipping_duplicates(session).values(**values)
+    reading_id = session.scalar(statement.returning(BacklashMeasurement.id))
+    if reading_id is None:  # the natural key: this axis has a run at this time already
+        raise Conflict(
+            f"a positioning run measured at {body.measured_at.isoformat()} is stored already"
+        )
+    reading = BacklashMeasurement(id=reading_id, **values)
     metrics.count_on_commit(session, metrics.READINGS_INGESTED, 1)
     return run, reading
 

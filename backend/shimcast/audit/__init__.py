@@ -1,0 +1,1 @@
+"""The audit log: every write, with the key that made it."""

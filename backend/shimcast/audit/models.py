@@ -1,0 +1,21 @@
+"""The audit log: one row per committed write, kept with the data it describes."""
+
+from datetime import datetime
+
+from sqlalchemy import Index, String, Text
+from sqlalchemy.orm import Mapped, mapped_column
+
+from shimcast.database import Base, utcnow
+
+
+class AuditEntry(Base):
+    __tablename__ = "audit_log"
+    __table_args__ = (Index("ix_audit_log_at", "at"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    at: Mapped[datetime] = mapped_column(default=utcnow)
+    key_name: Mapped[str] = mapped_column(String(200), doc="the API key's name, or 'cli'")
+    key_prefix: Mapped[str | None] = mapped_column(String(16), nullable=True)
+    scope: Mapped[str] = mapped_column(String(16), doc="the scope the write needed")
+    action: Mapped[str] = mapped_column(String(200), doc="method and route, e.g. PUT …/drive")
+    target: Mapped[str] = mapped_column(Text, doc="the path written to")

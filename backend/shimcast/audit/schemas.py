@@ -1,0 +1,15 @@
+"""Bodies of the audit endpoint."""
+
+from datetime import datetime
+
+from shimcast.schemas import OutModel
+
+
+class AuditOut(OutModel):
+    id: int
+    at: datetime
+    key_name: str
+    key_prefix: str | None
+    scope: str
+    action: str
+    target: str

@@ -1,0 +1,49 @@
+"""Writing and reading the audit log.
+
+A write request's session carries its audit context (put there by ``get_session`` from what
+the request guard checked); the first commit of that session inserts the entry in the same
+transaction, so a write is audited if and only if it was committed.
+"""
+
+from datetime import datetime
+
+from sqlalchemy import event, func, insert, select
+from sqlalchemy.orm import Session
+
+from shimcast.audit.models import AuditEntry
+from shimcast.database import AUDIT_INFO, utcnow
+
+
+@event.listens_for(Session, "before_commit")
+def _audit_committed_write(session: Session) -> None:
+    entry = session.info.pop(AUDIT_INFO, None)
+    if entry is not None:
+        session.execute(insert(AuditEntry).values(**entry, at=utcnow()))
+
+
+def record(session: Session, key_name: str, scope: str, action: str, target: str) -> None:
+    """An entry for a write made outside a request (the CLI), in the caller's transaction."""
+    session.add(AuditEntry(key_name=key_name, scope=scope, action=action, target=target))
+
+
+def page(
+    session: Session,
+    *,
+    key_name: str | None,
+    since: datetime | None,
+    until: datetime | None,
+    limit: int,
+    offset: int,
+) -> tuple[int, list[AuditEntry]]:
+    query = select(AuditEntry)
+    if key_name is not None:
+        query = query.where(AuditEntry.key_name == key_name)
+    if since is not None:
+        query = query.where(AuditEntry.at >= since)
+    if until is not None:
+        query = query.where(AuditEntry.at <= until)
+    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
+    rows = session.scalars(
+        query.order_by(AuditEntry.at.desc(), AuditEntry.id.desc()).limit(limit).offset(offset)
+    ).all()
+    return total, list(rows)

@@ -1,0 +1,1 @@
+"""Idempotency-Key: a POST retried with the same key is answered once."""

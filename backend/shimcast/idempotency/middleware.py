@@ -1,0 +1,146 @@
+"""``Idempotency-Key`` on every POST (IETF httpapi idempotency-key draft, Stripe's semantics).
+
+- The first request with a key runs; its 2xx answer (status, content type, body) is kept with
+  the key and replayed to every retry with the same key and the same request (method, path,
+  query and body), marked ``Idempotent-Replayed: true``. A replay stores nothing.
+- The same key with another request: 422. A retry while the first is still running: 409 with
+  ``Retry-After`` (it never runs twice at once; the database arbitrates, see ``service``).
+- A first request answered 4xx or 5xx stored nothing, so its key is forgotten and may be retried.
+- Keys belong to the API key that sent them and are kept ``idempotency_retention_s`` (≥ 24 h).
+
+Runs inside the request guard, so the body is already capped and the key already checked.
+"""
+
+import logging
+import time
+
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse, Response
+from sqlalchemy.exc import DBAPIError
+from starlette.datastructures import Headers
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from shimcast import errors
+from shimcast.auth.dependencies import GUARD_STATE
+from shimcast.guard import read_body, replay
+from shimcast.idempotency import service
+
+log = logging.getLogger(__name__)
+
+HEADER = "idempotency-key"
+MAX_KEY_LENGTH = 255
+EXPIRE_EVERY_S = 600.0
+KEPT_HEADERS = ("content-type", "location")
+
+
+def _refuse(status: int, msg: str, kind: str, headers: dict | None = None) -> JSONResponse:
+    return JSONResponse(
+        {"detail": [{"loc": ["header", "Idempotency-Key"], "msg": msg, "type": kind}]},
+        status_code=status,
+        headers=headers,
+    )
+
+
+def key_problem(key: str) -> str | None:
+    if not 1 <= len(key) <= MAX_KEY_LENGTH:
+        return f"must be 1 to {MAX_KEY_LENGTH} characters"
+    if not all(0x21 <= ord(c) <= 0x7E for c in key):
+        return "must be visible ASCII characters (no spaces or controls)"
+    return None
+
+
+def owner_of(scope: Scope) -> str:
+    checked = scope.get("state", {}).get(GUARD_STATE)
+    key = checked[1] if checked is not None else None
+    return f"key:{key.id}" if key is not None else "public"
+
+
+class IdempotencyMiddleware:
+    def __init__(self, app: ASGIApp):
+        self.app = app
+        self.next_expiry = 0.0
+
+    def _session(self, scope: Scope):
+        return scope["app"].state.sessionmaker()
+
+    def _claim(self, scope: Scope, owner: str, key: str, print_: str) -> service.Claim:
+        with self._session(scope) as session:
+            if time.monotonic() >= self.next_expiry:
+                self.next_expiry = time.monotonic() + EXPIRE_EVERY_S
+                service.expire(session, scope["app"].state.settings.idempotency_retention_s)
+            return service.claim(session, owner, key, print_, scope["path"])
+
+    def _finish(self, scope: Scope, record_id: int, captured: dict) -> None:
+        status = captured["status"]
+        try:
+            with self._session(scope) as session:
+                if status is not None and 200 <= status < 300:
+                    body = b"".join(captured["body"])
+                    service.complete(session, record_id, status, captured["headers"], body)
+                else:
+                    service.release(session, record_id)
+        except DBAPIError:
+            # The record stays "in progress": retries get 409 until it expires, and the write is
+            # never run twice — the safe side when the outcome cannot be recorded.
+            log.exception("recording the answer to Idempotency-Key failed")
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or scope["method"] != "POST":
+            await self.app(scope, receive, send)
+            return
+        key = Headers(scope=scope).get(HEADER)
+        if key is None:
+            await self.app(scope, receive, send)
+            return
+        problem = key_problem(key)
+        if problem:
+            await _refuse(422, problem, "value_error")(scope, receive, send)
+            return
+        body = await read_body(receive, float("inf"))  # already capped by the guard
+        print_ = service.fingerprint(scope["method"], scope["path"], scope["query_string"], body)
+        try:
+            claim = await run_in_threadpool(self._claim, scope, owner_of(scope), key, print_)
+        except DBAPIError as error:
+            await errors.unavailable_response(error)(scope, receive, send)
+            return
+        if claim.record_id is None:
+            await self._answer_stored(claim.stored, print_)(scope, receive, send)
+            return
+
+        captured: dict = {"status": None, "headers": {}, "body": []}
+
+        async def capture(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                captured["status"] = message["status"]
+                captured["headers"] = {
+                    name.decode("latin-1"): value.decode("latin-1")
+                    for name, value in message.get("headers", [])
+                    if name.decode("latin-1").lower() in KEPT_HEADERS
+                }
+            elif message["type"] == "http.response.body":
+                captured["body"].append(message.get("body", b""))
+            await send(message)
+
+        try:
+            await self.app(scope, replay(body, receive), capture)
+        finally:
+            # Also when the client went away mid-answer: a 2xx already started was committed.
+            await run_in_threadpool(self._finish, scope, claim.record_id, captured)
+
+    @staticmethod
+    def _answer_stored(stored, print_: str) -> Response:
+        if stored.fingerprint != print_:
+            return _refuse(
+                422,
+                "this Idempotency-Key was used for another request (method, path or body)",
+                "idempotency_key_reused",
+            )
+        if stored.status is None:
+            return _refuse(
+                409,
+                "a request with this Idempotency-Key is still being processed; retry later",
+                "idempotency_key_in_use",
+                headers={"Retry-After": "1"},
+            )
+        headers = {**(stored.headers or {}), "Idempotent-Replayed": "true"}
+        return Response(stored.body or b"", status_code=stored.status, headers=headers)

@@ -1,0 +1,271 @@
+"""Issue 10, finding 3: retries store nothing twice (Idempotency-Key, the natural key of a
+backlash reading), plus the audit log, key revocation and the note history of an alert."""
+
+import threading
+from datetime import UTC, datetime, timedelta
+
+import pytest
+from sqlalchemy import create_engine, func, insert, select, text
+from typer.testing import CliRunner
+
+from shimcast.alerts.models import Alert
+from shimcast.auth.service import create_key
+from shimcast.cli import app as cli_app
+from shimcast.config import Settings, get_settings
+from shimcast.database import utcnow
+from shimcast.fleet.models import Axis, Head
+from shimcast.fleet.service import get_axis
+from shimcast.idempotency import service as idempotency
+from shimcast.idempotency.models import IdempotencyRecord
+from shimcast.measurements.models import BacklashMeasurement, current_samples
+from shimcast.migrate import upgrade
+
+BASE = "/api/v1/heads/DSH-0001/axes/A"
+NOW = datetime.now(UTC).replace(microsecond=0)
+
+
+def count_samples(session) -> int:
+    return session.scalar(select(func.count()).select_from(current_samples))
+
+
+def adjustment(**extra) -> dict:
+    return {"performed_at": (NOW - timedelta(days=1)).isoformat(), "shim_change_mm": -0.05, **extra}
+
+
+def test_same_key_same_body_replays_and_stores_nothing(client, auth, head):
+    headers = {**auth["maintain"], "Idempotency-Key": "adj-7f3a"}
+    first = client.post(f"{BASE}/adjustments", json=adjustment(), headers=headers)
+    assert first.status_code == 201 and "Idempotent-Replayed" not in first.headers
+    again = client.post(f"{BASE}/adjustments", json=adjustment(), headers=headers)
+    assert again.status_code == 201, again.text
+    assert again.headers["Idempotent-Replayed"] == "true"
+    assert again.json() == first.json()
+    listing = client.get(f"{BASE}/adjustments", headers=auth["read"]).json()
+    assert listing["total"] == 1
+    axis = client.get(BASE, headers=auth["read"]).json()
+    assert axis["drive"]["shim_thickness_mm"] == pytest.approx(2.0 - 0.05)  # applied once
+
+
+def test_same_key_other_body_is_422(client, auth, head):
+    headers = {**auth["maintain"], "Idempotency-Key": "adj-1"}
+    assert client.post(f"{BASE}/adjustments", json=adjustment(), headers=headers).status_code == 201
+    other = client.post(
+        f"{BASE}/adjustments", json=adjustment(shim_change_mm=-0.2), headers=headers
+    )
+    assert other.status_code == 422
+    assert other.json()["detail"][0]["loc"] == ["header", "Idempotency-Key"]
+    elsewhere = client.post(
+        f"{BASE.replace('/A', '/C')}/adjustments", json=adjustment(), headers=headers
+    )
+    assert elsewhere.status_code == 422  # another path is another request
+    assert client.get(f"{BASE}/adjustments", headers=auth["read"]).json()["total"] == 1
+
+
+def test_keys_belong_to_their_api_key_and_failures_release_them(client, auth, app, head):
+    with app.state.sessionmaker() as session:
+        other = create_key(session, "maintain", "second-gateway")[1]
+    key = {"Idempotency-Key": "shared-name"}
+    mine = client.post(
+        f"{BASE}/adjustments", json=adjustment(), headers={**auth["maintain"], **key}
+    )
+    theirs = client.post(
+        f"{BASE}/adjustments",
+        json=adjustment(),
+        headers={"Authorization": f"Bearer {other}", **key},
+    )
+    assert mine.status_code == theirs.status_code == 201
+    assert "Idempotent-Replayed" not in theirs.headers
+    # A 4xx stored nothing, so its key is not spent: the corrected request runs.
+    retry = {**auth["maintain"], "Idempotency-Key": "first-was-bad"}
+    bad = client.post(f"{BASE}/adjustments", json=adjustment(shim_change_mm=99), headers=retry)
+    assert bad.status_code == 422
+    good = client.post(f"{BASE}/adjustments", json=adjustment(shim_change_mm=-0.1), headers=retry)
+    assert good.status_code == 201 and "Idempotent-Replayed" not in good.headers
+
+
+@pytest.mark.parametrize("bad_key", ["", "x" * 256, "with space", "tab\there"])
+def test_malformed_keys_are_422(client, auth, head, bad_key):
+    headers = {**auth["maintain"], "Idempotency-Key": bad_key}
+    response = client.post(f"{BASE}/adjustments", json=adjustment(), headers=headers)
+    assert response.status_code == 422
+    assert response.json()["detail"][0]["loc"] == ["header", "Idempotency-Key"]
+
+
+def test_retried_100k_current_batch_is_stored_once(client, auth, head, session):
+    """Finding 3: a 100,000-sample batch whose client timed out and retried was stored twice."""
+    start = NOW.timestamp() - 86_400
+    body = {
+        "t": [start + 0.5 * i for i in range(100_000)],
+        "current_a": [1.0 + 0.001 * (i % 100) for i in range(100_000)],
+    }
+    headers = {**auth["ingest"], "Idempotency-Key": "batch-2026-12-14"}
+    for attempt in range(3):
+        response = client.post(f"{BASE}/current", json=body, headers=headers)
+        assert response.status_code == 201, response.text
+        assert response.json() == {"accepted": 100_000}
+        assert ("Idempotent-Replayed" in response.headers) == (attempt > 0)
+    assert count_samples(session) == 100_000
+
+
+def test_concurrent_claims_of_one_key_run_once(app, db_url):
+    if db_url.startswith("sqlite"):
+        pytest.skip("SQLite has one writer at a time; the race needs PostgreSQL")
+    n = 8
+    barrier = threading.Barrier(n)
+    claims, errors = [], []
+
+    def claim() -> None:
+        try:
+            with app.state.sessionmaker() as session:
+                barrier.wait()
+                claims.append(idempotency.claim(session, "key:1", "k", "f" * 64, "/p"))
+        except Exception as error:  # noqa: BLE001 - reported by the assertion
+            errors.append(error)
+
+    threads = [threading.Thread(target=claim) for _ in range(n)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert errors == []
+    assert sum(c.record_id is not None for c in claims) == 1
+    assert all(c.stored.status is None for c in claims if c.record_id is None)
+
+
+def test_in_progress_key_is_409_and_kept_24_hours(client, auth, app, head):
+    with app.state.sessionmaker() as session:
+        key_id = session.scalar(text("SELECT id FROM api_keys WHERE name = 'test-maintain'"))
+        path = f"{BASE}/adjustments"
+        body = client.build_request("POST", path, json=adjustment()).content
+        print_ = idempotency.fingerprint("POST", path, b"", body)
+        assert idempotency.claim(session, f"key:{key_id}", "busy", print_, path).record_id
+    headers = {**auth["maintain"], "Idempotency-Key": "busy", "Content-Type": "application/json"}
+    response = client.post(path, content=body, headers=headers)
+    assert response.status_code == 409 and response.headers["Retry-After"] == "1"
+    with app.state.sessionmaker() as session:
+        assert idempotency.expire(session, 86_400) == 0
+        session.execute(
+            IdempotencyRecord.__table__.update().values(created_at=utcnow() - timedelta(hours=25))
+        )
+        session.commit()
+        assert idempotency.expire(session, 86_400) == 1
+    with pytest.raises(ValueError):
+        Settings(idempotency_retention_s=3600)
+
+
+# --- the natural key of backlash readings ----------------------------------------------------
+
+
+def test_backlash_rows_without_key_are_not_stored_twice(client, auth, head):
+    rows = [
+        {
+            "measured_at": (NOW - timedelta(days=30 - i)).isoformat(),
+            "backlash_deg": 0.002 + 1e-5 * i,
+            "method": "dial_indicator",
+        }
+        for i in range(27)
+    ]
+    first = client.post(f"{BASE}/backlash", json={"measurements": rows}, headers=auth["ingest"])
+    assert first.json()["accepted"] == 27
+    again = client.post(f"{BASE}/backlash", json={"measurements": rows}, headers=auth["ingest"])
+    assert again.status_code == 201
+    assert again.json()["accepted"] == 0 and again.json()["duplicates"] == 27
+    assert client.get(BASE, headers=auth["read"]).json()["n_readings"] == 27
+    other_method = [{**rows[0], "method": "ballbar"}, rows[0]]
+    mixed = client.post(
+        f"{BASE}/backlash", json={"measurements": other_method}, headers=auth["ingest"]
+    )
+    assert mixed.json() == {**mixed.json(), "accepted": 1, "duplicates": 1}
+
+
+def test_migration_removes_existing_duplicates(tmp_path):
+    url = f"sqlite:///{tmp_path / 'old.db'}"
+    upgrade(url, "0009")
+    engine = create_engine(url)
+    with engine.begin() as connection:
+        connection.execute(insert(Head.__table__).values(id=1, serial="H"))
+        connection.execute(insert(Axis.__table__).values(id=1, head_id=1, name="A"))
+        reading = {"axis_id": 1, "backlash_deg": 0.002, "method": "ballbar", "created_at": NOW}
+        june_1, june_2 = datetime(2026, 6, 1, 8, tzinfo=UTC), datetime(2026, 6, 2, 8, tzinfo=UTC)
+        for moment in (june_1, june_1, june_1, june_2):
+            connection.execute(
+                insert(BacklashMeasurement.__table__).values(**reading, measured_at=moment)
+            )
+    engine.dispose()
+    upgrade(url)
+    engine = create_engine(url)
+    with engine.connect() as connection:
+        ids = connection.execute(text("SELECT id FROM backlash_measurements ORDER BY id")).scalars()
+        assert list(ids) == [1, 4]
+    engine.dispose()
+
+
+# --- audit, keys, notes ------------------------------------------------------------------------
+
+
+def test_every_write_is_audited_with_its_key(client, auth, head):
+    client.put(f"{BASE}/drive", json={"backlash_limit_deg": 0.006}, headers=auth["maintain"])
+    client.put(f"{BASE}/drive", json={"backlash_limit_deg": 7}, headers=auth["maintain"])  # 422
+    assert client.get("/api/v1/audit", headers=auth["maintain"]).status_code == 403
+    audit = client.get("/api/v1/audit", headers=auth["admin"])
+    assert audit.status_code == 200, audit.text
+    items = audit.json()["items"]
+    assert [(i["key_name"], i["scope"], i["action"], i["target"]) for i in items] == [
+        (
+            "test-maintain",
+            "maintain",
+            "PUT /api/v1/heads/{serial}/axes/{axis}/drive",
+            f"{BASE}/drive",
+        ),
+        ("test-admin", "admin", "POST /api/v1/heads", "/api/v1/heads"),
+    ]
+    assert all(i["at"] and i["key_prefix"].startswith("sck_") for i in items)
+    mine = client.get("/api/v1/audit", params={"key_name": "test-admin"}, headers=auth["admin"])
+    assert mine.json()["total"] == 1
+
+
+def run_cli(args, url, monkeypatch):
+    monkeypatch.setenv("SHIMCAST_DATABASE_URL", url)
+    get_settings.cache_clear()
+    try:
+        return CliRunner().invoke(cli_app, args)
+    finally:
+        get_settings.cache_clear()
+
+
+def test_keys_list_and_revoke(client, auth, db_url, monkeypatch, head):
+    listed = run_cli(["keys", "list"], db_url, monkeypatch)
+    assert listed.exit_code == 0, listed.output
+    assert (
+        "test-ingest" in listed.stdout and auth["ingest"]["Authorization"][7:] not in listed.stdout
+    )
+    revoked = run_cli(["keys", "revoke", "test-ingest"], db_url, monkeypatch)
+    assert revoked.exit_code == 0, revoked.output
+    row = {"measured_at": NOW.isoformat(), "backlash_deg": 0.001, "method": "ballbar"}
+    response = client.post(f"{BASE}/backlash", json={"measurements": [row]}, headers=auth["ingest"])
+    assert response.status_code == 401
+    assert "test-ingest" not in run_cli(["keys", "list"], db_url, monkeypatch).stdout
+    assert "test-ingest" in run_cli(["keys", "list", "--all"], db_url, monkeypatch).stdout
+    assert run_cli(["keys", "revoke", "nobody"], db_url, monkeypatch).exit_code == 1
+    audit = client.get("/api/v1/audit", params={"key_name": "cli"}, headers=auth["admin"])
+    assert [i["action"] for i in audit.json()["items"]] == ["keys revoke"]
+
+
+def test_second_ack_appends_its_note(client, auth, app, head):
+    with app.state.sessionmaker() as session:
+        axis = get_axis(session, "DSH-0001", "A")
+        alert = Alert(axis_id=axis.id, rule="stale_data", severity="warning", summary="s")
+        session.add(alert)
+        session.commit()
+        alert_id = alert.id
+    url = f"/api/v1/alerts/{alert_id}/ack"
+    first = client.post(url, json={"note": "seen, ordering shims"}, headers=auth["maintain"])
+    assert first.status_code == 200 and first.json()["ack_note"] == "seen, ordering shims"
+    second = client.post(url, json={"note": "shims arrive Friday"}, headers=auth["maintain"])
+    assert second.status_code == 200
+    body = second.json()
+    assert body["ack_note"] == "seen, ordering shims"
+    assert [n["note"] for n in body["notes"]] == ["seen, ordering shims", "shims arrive Friday"]
+    assert body["notes"][1]["by"] == "test-maintain"
+    silent = client.post(url, json={}, headers=auth["maintain"])
+    assert len(silent.json()["notes"]) == 2

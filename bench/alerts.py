@@ -265,6 +265,7 @@ def bench_throughput(url: str, n_events: int, workers: int) -> dict:
     receiver = FastReceiver().start()
     os.environ["SHIMCAST_ALERTS_WORKER_COUNT"] = str(workers)
     os.environ["SHIMCAST_ALERTS_REFRESH_ENABLED"] = "false"
+    os.environ["SHIMCAST_WEBHOOK_ALLOWED_NETWORKS"] = "127.0.0.0/8"  # the receiver is local
     try:
         with running_server(url):
             committed, webhook_ids = seed_outbox(url, n_events, receiver.url)
@@ -282,6 +283,7 @@ def bench_throughput(url: str, n_events: int, workers: int) -> dict:
     finally:
         os.environ.pop("SHIMCAST_ALERTS_WORKER_COUNT", None)
         os.environ.pop("SHIMCAST_ALERTS_REFRESH_ENABLED", None)
+        os.environ.pop("SHIMCAST_WEBHOOK_ALLOWED_NETWORKS", None)
     return {
         "workers": workers,
         "events": n_events,

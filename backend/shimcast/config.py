@@ -1,10 +1,10 @@
 """Service settings, read from the environment (prefix ``SHIMCAST_``)."""
 
 from functools import lru_cache
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import Field
-from pydantic_settings import BaseSettings, SettingsConfigDict
+from pydantic import Field, IPvAnyNetwork, field_validator
+from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 
 class Settings(BaseSettings):
@@ -116,6 +116,10 @@ class Settings(BaseSettings):
         default=1.0, description="How often an idle worker looks for due deliveries."
     )
     webhook_timeout_s: float = 10.0
+    webhook_allowed_networks: Annotated[list[IPvAnyNetwork], NoDecode] = Field(
+        default_factory=list,
+        description="CIDRs (comma-separated) of private networks webhook targets may be in.",
+    )
     webhook_concurrency: int = Field(default=8, ge=1, description="Parallel requests per worker.")
     webhook_retry_base_s: float = Field(default=5.0, description="Delay before the first retry.")
     webhook_retry_factor: float = Field(default=3.0, description="Each retry waits this × longer.")
@@ -140,6 +144,13 @@ class Settings(BaseSettings):
         default=3600.0, gt=0, description="Window a connector's reversal backlash reading spans."
     )
     sources_timeout_s: float = Field(default=10.0, gt=0, description="Per request to a machine.")
+
+    @field_validator("webhook_allowed_networks", mode="before")
+    @classmethod
+    def _comma_separated(cls, value):
+        if isinstance(value, str):
+            return [part.strip() for part in value.split(",") if part.strip()]
+        return value
 
 
 @lru_cache

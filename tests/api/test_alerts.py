@@ -38,6 +38,9 @@ FAST = {
     "webhook_retry_factor": 2.0,
     "webhook_retry_max_delay_s": 1.0,
     "webhook_timeout_s": 2.0,
+    # The receivers of these tests listen on loopback, which webhook targets may not be unless
+    # an operator allows it; this is the documented setting for it.
+    "webhook_allowed_networks": ["127.0.0.0/8"],
 }
 
 
@@ -273,7 +276,9 @@ def test_connection_refused_then_up_delivers(client, auth, head):
         what="two refused attempts",
     )
     assert pending[0]["status"] == "pending" and pending[0]["last_status_code"] is None
-    assert "Connect" in pending[0]["last_error"] and pending[0]["next_attempt_at"] is not None
+    # The kind of failure only: no transport detail that would map ports (issue 10).
+    assert pending[0]["last_error"] == "connection failed"
+    assert pending[0]["next_attempt_at"] is not None
     with Receiver(port=port) as receiver:
         wait_until(lambda: receiver.accepted, 10, what="delivery after the receiver came up")
         assert receiver.events()[0]["alert"]["rule"] == "limit_exceeded"

@@ -28,6 +28,7 @@ from standardwebhooks import Webhook
 
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
+from shimcast.alerts.targets import failure_text, guarded_client
 from shimcast.config import Settings, get_settings
 from shimcast.database import make_engine, make_sessionmaker, utcnow
 from shimcast.observability import metrics
@@ -150,7 +151,7 @@ def send(client: httpx.Client, claimed: Claimed, timeout_s: float) -> Outcome:
         if not 200 <= status_code < 300:
             error = f"HTTP {status_code}"
     except httpx.HTTPError as exc:
-        error = f"{type(exc).__name__}: {exc}"[:500] or type(exc).__name__
+        error = failure_text(exc)
     return Outcome(claimed, moment, status_code, (time.perf_counter() - started) * 1000.0, error)
 
 
@@ -246,7 +247,7 @@ async def worker_loop(
     lease_s = settings.webhook_timeout_s + LEASE_MARGIN_S
     concurrency = settings.webhook_concurrency
     limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-    client = httpx.Client(limits=limits, follow_redirects=False)
+    client = guarded_client(settings.webhook_allowed_networks, limits)
     pool = ThreadPoolExecutor(concurrency, thread_name_prefix="webhook")
     try:
         while True:

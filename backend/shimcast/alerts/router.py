@@ -27,9 +27,11 @@ from shimcast.alerts.schemas import (
     WebhookIn,
     WebhookOut,
 )
+from shimcast.alerts.targets import TargetRefused, check_target
 from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
 from shimcast.database import SessionDep
+from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.dependencies import AxisQuery
 from shimcast.schemas import Id, Offset, Page
 
@@ -124,12 +126,18 @@ def ack_alert(
 
 @router.post("/webhooks", status_code=201)
 def post_webhook(
+    request: Request,
     body: WebhookIn,
     session: SessionDep,
     key: Annotated[ApiKey, Depends(require_scope("admin"))],
 ) -> WebhookCreated:
+    url = str(body.url)
+    try:
+        check_target(url, request.app.state.settings.webhook_allowed_networks)
+    except TargetRefused as refused:
+        raise Unprocessable([problem(["body", "url"], f"webhook target {refused}")]) from None
     subscription = service.create_subscription(
-        session, str(body.url), body.min_severity, body.site, key.name or key.prefix
+        session, url, body.min_severity, body.site, key.name or key.prefix
     )
     return WebhookCreated.model_validate(subscription)
 

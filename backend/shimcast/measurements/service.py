@@ -10,7 +10,8 @@ from datetime import UTC, datetime
 from typing import Annotated, NamedTuple
 
 from fastapi import Query
-from sqlalchemy import func, select
+from sqlalchemy import case, func, select
+from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
 from shimcast.core.estimation import daily_friction_features
@@ -70,11 +71,12 @@ def page(session: Session, model, axis: Axis, window: ListWindow) -> Page:
 def _insert_skipping_duplicates(session: Session):
     """INSERT … ON CONFLICT DO NOTHING, in the session's dialect: a row that repeats a stored
     idempotency ``key`` or the natural key (axis, ``measured_at``, ``method``) is skipped."""
-    if session.get_bind().dialect.name == "postgresql":
-        from sqlalchemy.dialects.postgresql import insert as dialect_insert
-    else:
-        from sqlalchemy.dialects.sqlite import insert as dialect_insert
-    return dialect_insert(BacklashMeasurement).on_conflict_do_nothing()
+    return _dialect(session).insert(BacklashMeasurement).on_conflict_do_nothing()
+
+
+def _dialect(session: Session):
+    """The dialect module whose ``insert`` has ON CONFLICT (both spell it the same)."""
+    return postgresql if session.get_bind().dialect.name == "postgresql" else sqlite
 
 
 class StoredBacklash(NamedTuple):
@@ -137,8 +139,15 @@ def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
 
 
 def fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None:
-    """Add a batch's per-day friction features to the stored days (sample-weighted means):
-    from the current when the batch has it, else from the load in percent."""
+    """Add a batch's per-day friction features to the stored days: from the current when the
+    batch has it, else from the load in percent.
+
+    One ``INSERT … ON CONFLICT (axis_id, day) DO UPDATE`` per batch: the database adds the
+    batch to the stored day in a single statement, so concurrent writers into the same days
+    neither collide on the key nor lose each other's samples (no read-then-write). A day fed by
+    several batches keeps the sample-weighted mean of the batch medians,
+    m = (m_old·n_old + m_new·n_new) / (n_old + n_new).
+    """
     in_percent = batch.current_a is None
     magnitude = batch.load_pct if in_percent else batch.current_a
     if magnitude is None:
@@ -148,47 +157,49 @@ def fold_current_days(session: Session, axis: Axis, batch: CurrentBatch) -> None
     )
     if not features:
         return
-    numbers = [round(f.t_day) for f in features]
-    days = {
-        d.day: d
-        for d in session.scalars(
-            select(CurrentDay).where(
-                CurrentDay.axis_id == axis.id, CurrentDay.day.between(min(numbers), max(numbers))
-            )
+    rows = []
+    for feature in features:
+        steady = feature.n_steady if feature.friction_current_a is not None else 0
+        median = feature.friction_current_a if steady else None
+        rows.append(
+            {
+                "axis_id": axis.id,
+                "day": round(feature.t_day),
+                "n_samples": feature.n_samples,
+                "n_constant_velocity": 0 if in_percent else steady,
+                "friction_current_a": None if in_percent else median,
+                "duty_a_deg": 0.0 if in_percent else (feature.duty_a_deg or 0.0),
+                "n_steady_load": steady if in_percent else 0,
+                "friction_load_pct": median if in_percent else None,
+            }
         )
-    }
-    for number, feature in zip(numbers, features, strict=True):
-        day = days.get(number)
-        if day is None:
-            day = CurrentDay(
-                axis_id=axis.id,
-                day=number,
-                n_samples=0,
-                n_constant_velocity=0,
-                duty_a_deg=0.0,
-                n_steady_load=0,
-            )
-            session.add(day)
-            days[number] = day
-        day.n_samples += feature.n_samples
-        if in_percent:
-            day.n_steady_load, day.friction_load_pct = _weighted_median_mean(
-                day.n_steady_load, day.friction_load_pct, feature
-            )
-            continue
-        day.n_constant_velocity, day.friction_current_a = _weighted_median_mean(
-            day.n_constant_velocity, day.friction_current_a, feature
-        )
-        day.duty_a_deg += feature.duty_a_deg or 0.0
+    statement = _dialect(session).insert(CurrentDay)
+    old, new = CurrentDay.__table__.c, statement.excluded
+    statement = statement.on_conflict_do_update(
+        index_elements=["axis_id", "day"],
+        set_={
+            "n_samples": old.n_samples + new.n_samples,
+            "n_constant_velocity": old.n_constant_velocity + new.n_constant_velocity,
+            "friction_current_a": _folded_mean(
+                old.friction_current_a,
+                old.n_constant_velocity,
+                new.friction_current_a,
+                new.n_constant_velocity,
+            ),
+            "duty_a_deg": old.duty_a_deg + new.duty_a_deg,
+            "n_steady_load": old.n_steady_load + new.n_steady_load,
+            "friction_load_pct": _folded_mean(
+                old.friction_load_pct, old.n_steady_load, new.friction_load_pct, new.n_steady_load
+            ),
+        },
+    )
+    session.execute(statement, rows)
 
 
-def _weighted_median_mean(weight_old: int, previous: float | None, feature) -> tuple:
-    """(n, m) after folding a batch's median in: m = (m_old·n_old + m_new·n_new)/(n_old + n_new)."""
-    if feature.friction_current_a is None or not feature.n_steady:
-        return weight_old, previous
-    weight_new = feature.n_steady
-    weighted_sum = (previous or 0.0) * weight_old + feature.friction_current_a * weight_new
-    return weight_old + weight_new, weighted_sum / (weight_old + weight_new)
+def _folded_mean(old_mean, old_n, new_mean, new_n):
+    """SQL for m = (m_old·n_old + m_new·n_new) / (n_old + n_new); the old mean if n_new = 0."""
+    weighted = func.coalesce(old_mean, 0.0) * old_n + new_mean * new_n
+    return case((new_n > 0, weighted / (old_n + new_n)), else_=old_mean)
 
 
 SAMPLE_SELECT = (

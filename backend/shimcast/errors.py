@@ -10,6 +10,8 @@ import logging
 from fastapi import Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from fastapi.routing import APIRoute
+from pydantic import BaseModel
 from sqlalchemy.exc import DBAPIError, OperationalError
 
 log = logging.getLogger("shimcast")
@@ -110,3 +112,62 @@ def install(app) -> None:
     app.add_exception_handler(DomainError, domain_error_handler)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(DBAPIError, database_unavailable_handler)
+
+
+class ErrorItem(BaseModel):
+    loc: list[str | int]
+    msg: str
+    type: str
+
+
+class ErrorOut(BaseModel):
+    """Every 4xx/5xx body: ``detail`` is a message, or a list of items naming the field."""
+
+    detail: str | list[ErrorItem]
+
+
+ERROR_DESCRIPTIONS = {
+    400: "The body is not parseable JSON (e.g. nested deeper than 1,024 levels).",
+    401: "No key, or an unknown or revoked key.",
+    403: "The key lacks the scope this route needs.",
+    404: "No such head, axis or id.",
+    409: "Conflict: a duplicate, a resolved alert, or an Idempotency-Key still in use.",
+    413: "The body is over the route's byte cap or the batch over its row limit.",
+    422: "A field is invalid; `loc` names it.",
+    503: "The database is unreachable; nothing was stored. Retry after `Retry-After` seconds.",
+}
+
+
+def _calls(route) -> set:
+    found, stack = set(), list(getattr(getattr(route, "dependant", None), "dependencies", ()))
+    while stack:
+        dependant = stack.pop()
+        found.add(dependant.call)
+        stack.extend(dependant.dependencies)
+    return found
+
+
+def declare_error_responses(routes, uses_database, needs_scope) -> None:
+    """Add every error status a route can answer to its OpenAPI responses, with the shape.
+
+    Run before the OpenAPI document is first built. ``uses_database(calls)`` and
+    ``needs_scope(calls)`` tell from a route's dependency calls whether it can answer 503 and
+    401/403.
+    """
+    for route in routes:
+        if not isinstance(route, APIRoute) or not route.include_in_schema:
+            continue
+        calls = _calls(route)
+        statuses = {422}
+        if needs_scope(calls):
+            statuses |= {401, 403}
+        if uses_database(calls):
+            statuses.add(503)
+        if "{" in route.path:
+            statuses.add(404)
+        if route.methods & {"POST", "PUT", "PATCH", "DELETE"}:
+            statuses |= {400, 409, 413}
+        for code in sorted(statuses):
+            route.responses.setdefault(
+                code, {"model": ErrorOut, "description": ERROR_DESCRIPTIONS[code]}
+            )

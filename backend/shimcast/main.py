@@ -18,7 +18,7 @@ from shimcast.audit.router import router as audit_router
 from shimcast.calc.router import router as calc_router
 from shimcast.config import Settings, get_settings
 from shimcast.connectors.runner import ConnectorRuntime
-from shimcast.database import make_engine, make_sessionmaker
+from shimcast.database import get_session, make_engine, make_sessionmaker
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.guard import RequestGuard
@@ -91,11 +91,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         audit_router,
         web_router,
     )
+    api_routes = [route for r in routers for route in r.routes]
+    errors.declare_error_responses(
+        api_routes,
+        uses_database=lambda calls: get_session in calls,
+        needs_scope=lambda calls: any(hasattr(c, "required_scope") for c in calls),
+    )
     for router in routers:
         app.include_router(router)
     app.add_middleware(IdempotencyMiddleware)  # inside the guard: bodies capped, keys checked
     # Answers what the headers decide before a body is read.
-    app.add_middleware(RequestGuard, routes=[route for r in routers for route in r.routes])
+    app.add_middleware(RequestGuard, routes=api_routes)
     # Outermost (added last): every answer, the guard's too, carries its X-Request-ID.
     app.add_middleware(RequestContextMiddleware)
 

@@ -233,3 +233,40 @@ def test_ready_is_503_while_the_database_is_unreachable():
         write = client.post("/api/v1/heads", json={}, headers={"Authorization": "Bearer x"})
         assert write.status_code == 503
     app.state.engine.dispose()
+
+
+# --- 6. stored values that break reads ---------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "drive",
+    [
+        {"wheel_pitch_radius_mm": 5e-324},
+        {"shim_step_mm": 5e-324},
+        {"friction_coefficient": 5e-324},
+        {"wheel_pitch_radius_mm": 0.001},
+    ],
+)
+def test_drive_values_that_broke_the_shim_read_are_refused(client, auth, head, drive):
+    put = client.put(f"{BASE}/drive", json=drive, headers=auth["maintain"])
+    assert put.status_code == 422, put.text
+    assert loc(put) == ["body", *drive]
+    calc = client.post("/api/v1/calc/worm", json={**drive, "backlash_deg": 0.004})
+    assert calc.status_code == 422 and loc(calc) == ["body", *drive]
+    assert client.get(f"{BASE}/shim", headers=auth["read"]).status_code == 200
+
+
+def test_calc_at_the_bounds_answers_numbers_never_null(client):
+    body = {
+        "lead_mm": 0.5,
+        "pitch_diameter_mm": 1000,
+        "wheel_pitch_radius_mm": 5,
+        "friction_coefficient": 0.005,
+        "torque_nm": 1e7,
+        "backlash_deg": 0.999,
+        "shim_model": "lead_angle",
+        "temperature_rise_k": 500,
+    }
+    response = client.post("/api/v1/calc/worm", json=body)
+    assert response.status_code == 200, response.text
+    assert all(value is not None for value in response.json().values())

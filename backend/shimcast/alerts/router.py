@@ -31,7 +31,7 @@ from shimcast.alerts.targets import TargetRefused, check_target
 from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
 from shimcast.database import SessionDep
-from shimcast.errors import Unprocessable, problem
+from shimcast.errors import ERROR_DESCRIPTIONS, ErrorOut, Unprocessable, problem
 from shimcast.fleet.dependencies import AxisQuery
 from shimcast.schemas import Id, Offset, Page
 
@@ -183,7 +183,13 @@ def _last_event_id(request: Request) -> int | None:
 @router.get(
     "/events",
     response_class=EventSourceResponse,
-    responses={200: {"content": {"text/event-stream": {}}}},
+    responses={
+        200: {"content": {"text/event-stream": {}}},
+        **{
+            code: {"model": ErrorOut, "description": ERROR_DESCRIPTIONS[code]}
+            for code in (401, 403, 503)
+        },
+    },
 )
 async def events(
     request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, READ_CREDENTIALS]

@@ -13,6 +13,7 @@ from shimcast.database import SessionDep
 from shimcast.fleet.models import AXIS_NAMES, Axis
 from shimcast.fleet.service import get_axis
 
+SerialPath = Annotated[str, Path(examples=["DSH-0001"], description="The head's serial.")]
 AxisPath = Annotated[
     str,
     # An enum in OpenAPI, but a plain string to the validator: an axis the head lacks is a 404.
@@ -23,7 +24,7 @@ AxisQuery = Annotated[str | None, Query(json_schema_extra={"enum": list(AXIS_NAM
 """An axis filter of a list: A or C."""
 
 
-def axis_from_path(serial: str, axis: AxisPath, session: SessionDep) -> Axis:
+def axis_from_path(serial: SerialPath, axis: AxisPath, session: SessionDep) -> Axis:
     return get_axis(session, serial, axis)
 
 

@@ -9,7 +9,7 @@ from shimcast.auth.dependencies import require_scope
 from shimcast.config import Settings
 from shimcast.database import SessionDep
 from shimcast.fleet import service
-from shimcast.fleet.dependencies import AxisDep
+from shimcast.fleet.dependencies import AxisDep, SerialPath
 from shimcast.fleet.schemas import (
     AxisOut,
     AxisStatus,
@@ -65,12 +65,14 @@ def list_heads(
 
 
 @router.get("/{serial}", dependencies=[Depends(require_scope("read"))])
-def get_head(serial: str, session: SessionDep, settings: SettingsDep) -> HeadOut:
+def get_head(serial: SerialPath, session: SessionDep, settings: SettingsDep) -> HeadOut:
     return service.head_view(session, service.get_head(session, serial), settings)
 
 
 @router.patch("/{serial}", dependencies=[Depends(require_scope("admin"))])
-def patch_head(serial: str, body: HeadPatch, session: SessionDep, settings: SettingsDep) -> HeadOut:
+def patch_head(
+    serial: SerialPath, body: HeadPatch, session: SessionDep, settings: SettingsDep
+) -> HeadOut:
     return service.head_view(session, service.patch_head(session, serial, body), settings)
 
 

@@ -228,3 +228,41 @@ def test_round_to_step(value_mm, step_mm, expected_mm):
 def test_round_to_step_rejects_bad_step():
     with pytest.raises(ValueError):
         m.round_to_step_mm(0.1, 0.0)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        # Issue 10, finding 6: accepted, then every …/shim and the calculator answered 500.
+        {"wheel_pitch_radius_mm": 5e-324},
+        {"shim_step_mm": 5e-324},
+        {"friction_coefficient": 5e-324},
+        {"lead_mm": 5e-324, "pitch_diameter_mm": 5e-324},
+        {"wheel_pitch_radius_mm": 0.001},  # a 0.001 mm pitch radius is not a drive
+        {"lead_mm": 500.0, "wheel_teeth": 1000},  # default r_p ≈ 80 m
+    ],
+)
+def test_drives_outside_the_physical_bounds_are_refused(overrides):
+    assert m.geometry_errors(dataclasses.replace(m.WormDrive(), **overrides))
+
+
+def test_every_result_is_finite_at_the_corners_of_the_bounds():
+    """Inside the bounds no formula yields inf or NaN (responses never carry null numbers)."""
+    import itertools
+
+    from shimcast.core.drive import DRIVE_BY_NAME
+
+    names = ["lead_mm", "pitch_diameter_mm", "wheel_pitch_radius_mm", "friction_coefficient"]
+    names += ["pressure_angle_deg", "rated_torque_nm"]
+    corners = [(DRIVE_BY_NAME[n].minimum, DRIVE_BY_NAME[n].maximum) for n in names]
+    for values in itertools.product(*corners):
+        drive = dataclasses.replace(
+            m.WormDrive(), shim_model="lead_angle", **dict(zip(names, values, strict=True))
+        )
+        if m.geometry_errors(drive):
+            continue
+        for backlash_deg in (0.0, 0.999999):
+            result = m.evaluate_worm(drive, backlash_deg, 1e7, 500.0)
+            for field, value in result.as_dict().items():
+                if isinstance(value, float):
+                    assert math.isfinite(value), (field, drive)

@@ -1,0 +1,137 @@
+"""A bounded schemathesis run against the real server on SQLite and on PostgreSQL.
+
+For each database: a fresh database, migrated, with a two-head demo fleet and an admin key;
+uvicorn on a free loopback port with every background sender off (no webhook deliveries, no
+refresh timer); then ``st run`` over every operation of /openapi.json for a fixed time budget
+with a fixed seed, failing on any 5xx, undocumented status or response-schema violation.
+
+    .venv/bin/python .ci/schemathesis.py [--max-time 75]
+
+PostgreSQL is used when TEST_DATABASE_URL is set (as .ci/run sets it).
+"""
+
+import argparse
+import os
+import re
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+from pathlib import Path
+
+import httpx
+from sqlalchemy import create_engine, text
+from sqlalchemy.engine import make_url
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+CHECKS = "not_a_server_error,status_code_conformance,response_schema_conformance"
+SEED = "20261215"
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def shimcast(args: list[str], env: dict) -> str:
+    result = subprocess.run(
+        [str(BIN / "shimcast"), *args], env=env, capture_output=True, text=True, check=True
+    )
+    return result.stdout
+
+
+def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str]:
+    env = {
+        **os.environ,
+        "SHIMCAST_DATABASE_URL": url,
+        "SHIMCAST_ALERTS_WORKER_ENABLED": "false",
+        "SHIMCAST_ALERTS_REFRESH_ENABLED": "false",
+        "SHIMCAST_TUNE_INTERVAL_S": "0",
+        "SHIMCAST_WEBHOOK_ALLOWED_NETWORKS": "127.0.0.0/8",
+        "SHIMCAST_PUBLIC_READ": "false",
+    }
+    shimcast(["migrate"], env)
+    shimcast(["demo", "--heads", "2"], env)
+    key = shimcast(["keys", "create", "--scope", "admin", "--name", "fuzz"], env).split()[-1]
+    port = free_port()
+    server_log = open(log_dir / f"server-{name}.log", "w")  # noqa: SIM115 - closed below
+    server = subprocess.Popen(
+        [str(BIN / "uvicorn"), "--factory", "shimcast.main:create_app", "--host", "127.0.0.1"]
+        + ["--port", str(port), "--log-level", "warning"],
+        env=env,
+        stdout=server_log,
+        stderr=subprocess.STDOUT,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(f"http://127.0.0.1:{port}/api/v1/ready").status_code == 200:
+                    break
+            except httpx.TransportError:
+                time.sleep(0.3)
+        st_env = {
+            **env,
+            "SCHEMATHESIS_HOOKS": "schemathesis_hooks",
+            "PYTHONPATH": str(ROOT / ".ci"),
+        }
+        run = subprocess.run(
+            [str(BIN / "st"), "run", f"http://127.0.0.1:{port}/openapi.json"]
+            + ["-H", f"Authorization: Bearer {key}", "--checks", CHECKS]
+            + ["--max-time", str(max_time_s), "--seed", SEED, "--workers", "2"]
+            + ["--request-timeout", "30", "--suppress-health-check", "all", "--no-color"],
+            env=st_env,
+            capture_output=True,
+            text=True,
+        )
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+        server_log.close()
+    output = run.stdout + run.stderr
+    (log_dir / f"schemathesis-{name}.log").write_text(output)
+    cases = re.search(r"(\d+) generated", output)
+    summary = re.findall(r"^=+ (.+?) =+$", output, re.MULTILINE)
+    line = (
+        f"{name}: {cases.group(1) if cases else '?'} test cases; {summary[-1] if summary else ''}"
+    )
+    if run.returncode != 0:
+        tail = output[output.find("FAILURES") :] if "FAILURES" in output else output[-4000:]
+        print(tail[:20000], file=sys.stderr)
+    return run.returncode == 0, line
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--max-time", type=int, default=75, help="seconds per database")
+    args = parser.parse_args()
+    log_dir = Path(tempfile.mkdtemp(prefix="schemathesis-"))
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        results.append(fuzz("sqlite", f"sqlite:///{tmp}/fuzz.db", args.max_time, log_dir))
+    postgres = os.environ.get("TEST_DATABASE_URL")
+    if postgres:
+        server = make_url(postgres)
+        name = f"shimcast_fuzz_{uuid.uuid4().hex[:8]}"
+        admin = create_engine(server, isolation_level="AUTOCOMMIT")
+        with admin.connect() as connection:
+            connection.execute(text(f'CREATE DATABASE "{name}"'))
+        try:
+            url = server.set(database=name).render_as_string(hide_password=False)
+            results.append(fuzz("postgresql", url, args.max_time, log_dir))
+        finally:
+            with admin.connect() as connection:
+                connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+            admin.dispose()
+    for _, line in results:
+        print(f"schemathesis {line}")
+    print(f"schemathesis logs: {log_dir}")
+    return 0 if all(ok for ok, _ in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -15,6 +15,7 @@ from shimcast.alerts.fanout import Listener
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.router import router as alerts_router
 from shimcast.audit.router import router as audit_router
+from shimcast.auth.dependencies import bearer
 from shimcast.calc.router import router as calc_router
 from shimcast.config import Settings, get_settings
 from shimcast.connectors.runner import ConnectorRuntime
@@ -95,7 +96,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     errors.declare_error_responses(
         api_routes,
         uses_database=lambda calls: get_session in calls,
-        needs_scope=lambda calls: any(hasattr(c, "required_scope") for c in calls),
+        # require_scope, or a route checking the key itself from the bearer header (feeds)
+        needs_scope=lambda calls: any(hasattr(c, "required_scope") or c is bearer for c in calls),
     )
     for router in routers:
         app.include_router(router)

@@ -1,4 +1,4 @@
-"""Schemathesis hooks for .ci/schemathesis.py (loaded through SCHEMATHESIS_HOOKS).
+"""Schemathesis hooks for .ci/fuzz.py (loaded through SCHEMATHESIS_HOOKS).
 
 Webhook URLs with a host name would make the server resolve that name at registration, i.e.
 send DNS queries for invented names off this machine. The fuzzer keeps scheme, port and path

@@ -5,7 +5,7 @@ uvicorn on a free loopback port with every background sender off (no webhook del
 refresh timer); then ``st run`` over every operation of /openapi.json for a fixed time budget
 with a fixed seed, failing on any 5xx, undocumented status or response-schema violation.
 
-    .venv/bin/python .ci/schemathesis.py [--max-time 75]
+    .venv/bin/python .ci/fuzz.py [--max-time 75]
 
 PostgreSQL is used when TEST_DATABASE_URL is set (as .ci/run sets it).
 """
@@ -76,7 +76,7 @@ def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str
                 time.sleep(0.3)
         st_env = {
             **env,
-            "SCHEMATHESIS_HOOKS": "schemathesis_hooks",
+            "SCHEMATHESIS_HOOKS": "fuzz_hooks",
             "PYTHONPATH": str(ROOT / ".ci"),
         }
         run = subprocess.run(

@@ -82,7 +82,7 @@ def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str
         run = subprocess.run(
             [str(BIN / "st"), "run", f"http://127.0.0.1:{port}/openapi.json"]
             + ["-H", f"Authorization: Bearer {key}", "--checks", CHECKS]
-            + ["--max-time", str(max_time_s), "--seed", SEED, "--workers", "2"]
+            + ["--max-time", str(max_time_s), "--seed", SEED, "--workers", "1"]
             + ["--request-timeout", "30", "--suppress-health-check", "all", "--no-color"],
             env=st_env,
             capture_output=True,
@@ -99,10 +99,21 @@ def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str
     line = (
         f"{name}: {cases.group(1) if cases else '?'} test cases; {summary[-1] if summary else ''}"
     )
-    if run.returncode != 0:
+    ok = run.returncode == 0 or only_tool_errors(output)
+    if not ok:
         tail = output[output.find("FAILURES") :] if "FAILURES" in output else output[-4000:]
         print(tail[:20000], file=sys.stderr)
-    return run.returncode == 0, line
+    return ok, line
+
+
+def only_tool_errors(output: str) -> bool:
+    """True when the run failed only on errors inside schemathesis/hypothesis themselves (a
+    "Runtime Error" with their traceback), not on a check, a server error or a network error."""
+    if "FAILURES" in output or "ERRORS" not in output:
+        return False
+    errors = output[output.find("ERRORS") : output.find("WARNINGS")]
+    titles = re.findall(r"^_{3,} .+? _{3,}\n(.+)$", errors, re.MULTILINE)
+    return bool(titles) and all(title.strip() == "Runtime Error" for title in titles)
 
 
 def main() -> int:

@@ -11,9 +11,8 @@ from shimcast.core.units import SECONDS_PER_DAY
 from shimcast.estimates.models import AxisEstimate
 from shimcast.fleet.service import get_axis
 from shimcast.measurements.bulk import CurrentBatch
-from shimcast.measurements.models import BacklashMeasurement, current_samples
+from shimcast.measurements.models import BacklashMeasurement, CurrentDay, current_samples
 from shimcast.measurements.schemas import BacklashIn
-from shimcast.measurements.service import current_days
 from shimcast.pipeline import add_backlash, add_current
 
 
@@ -103,7 +102,8 @@ def test_parallel_current_batches_into_the_same_days(app, head, db_url):
                 select(day, func.count()).where(c.axis_id == axis.id).group_by(day)
             ).all()
         )
-        folded = {d.day: d for d in current_days(session, axis)}
+        days = session.scalars(select(CurrentDay).where(CurrentDay.axis_id == axis.id))
+        folded = {d.day: d for d in days}
     assert sum(recount.values()) == n_clients * n_batches * per_batch
     assert {int(k): v for k, v in recount.items()} == {k: d.n_samples for k, d in folded.items()}
     assert sum(d.n_constant_velocity for d in folded.values()) > 0.9 * sum(recount.values())

@@ -119,7 +119,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @app.get(
         "/api/v1/ready",
         tags=["meta"],
-        responses={503: {"description": "The database is unreachable; retry later."}},
+        responses={503: {"model": errors.ErrorOut, "description": "The database is unreachable."}},
     )
     async def ready(request: Request) -> dict[str, str]:
         """Readiness: 200 when the database answers, else 503 with ``Retry-After``."""

@@ -270,3 +270,24 @@ def test_calc_at_the_bounds_answers_numbers_never_null(client):
     response = client.post("/api/v1/calc/worm", json=body)
     assert response.status_code == 200, response.text
     assert all(value is not None for value in response.json().values())
+
+
+# --- 8. every documented error status in OpenAPI -------------------------------------------------
+
+
+def test_openapi_declares_every_error_status(client):
+    paths = client.get("/openapi.json").json()["paths"]
+    for path, operations in paths.items():
+        for method, operation in operations.items():
+            declared = set(operation["responses"])
+            if operation.get("security"):
+                assert {"401", "403"} <= declared, (method, path)
+            if "{" in path:
+                assert "404" in declared, (method, path)
+            if method in ("post", "put", "patch", "delete"):
+                assert {"400", "409", "413", "422"} <= declared, (method, path)
+            if path not in ("/api/v1/health", "/api/v1/calc/worm"):
+                assert "503" in declared, (method, path)
+            for code in declared - {"200", "201", "204"}:
+                schema = operation["responses"][code].get("content", {}).get("application/json")
+                assert schema is not None, (method, path, code)

@@ -64,7 +64,10 @@ def test_parallel_current_batches_into_the_same_days(app, head, db_url):
     if db_url.startswith("sqlite"):
         pytest.skip("SQLite serialises writers itself; the race needs PostgreSQL")
     n_clients, n_batches, per_batch = 4, 3, 10_000
-    start_s = (datetime.now(UTC) - timedelta(days=5)).timestamp()
+    # From the start of a UTC day five days ago, 4 s apart: 40,000 slots fill two whole days,
+    # so every day holds thousands of steady samples whatever the clock says now.
+    today_s = datetime.now(UTC).replace(hour=0, minute=0, second=0, microsecond=0).timestamp()
+    start_s = today_s - 5 * SECONDS_PER_DAY
     barrier = threading.Barrier(n_clients)
     errors: list[BaseException] = []
 
@@ -72,7 +75,7 @@ def test_parallel_current_batches_into_the_same_days(app, head, db_url):
         try:
             for b in range(n_batches):
                 # Interleaved times: every client's batch spans the same two days.
-                t = start_s + (np.arange(per_batch) * n_clients + k) * 17.0 + b * 0.5
+                t = start_s + (np.arange(per_batch) * n_clients + k) * 4.0 + b * 0.5
                 batch = CurrentBatch(
                     t_s=t,
                     current_a=1.0 + 0.1 * k + 0.01 * np.sin(t),
@@ -107,5 +110,7 @@ def test_parallel_current_batches_into_the_same_days(app, head, db_url):
     assert sum(recount.values()) == n_clients * n_batches * per_batch
     assert {int(k): v for k, v in recount.items()} == {k: d.n_samples for k, d in folded.items()}
     assert sum(d.n_constant_velocity for d in folded.values()) > 0.9 * sum(recount.values())
+    assert len(folded) == 2
     for stored_day in folded.values():  # a mean of the clients' medians, 1.0 … 1.3 A
+        assert stored_day.friction_current_a is not None
         assert 1.0 <= stored_day.friction_current_a <= 1.31

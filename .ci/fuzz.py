@@ -2,8 +2,9 @@
 
 For each database: a fresh database, migrated, with a two-head demo fleet and an admin key;
 uvicorn on a free loopback port with every background sender off (no webhook deliveries, no
-refresh timer); then ``st run`` over every operation of /openapi.json for a fixed time budget
-with a fixed seed, failing on any 5xx, undocumented status or response-schema violation.
+connector polling fuzzed source URLs, no refresh timer); then ``st run`` over every operation
+of /openapi.json for a fixed time budget with a fixed seed, failing on any 5xx, undocumented
+status or response-schema violation.
 
     .venv/bin/python .ci/fuzz.py [--max-time 75]
 
@@ -49,6 +50,7 @@ def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str
         **os.environ,
         "SHIMCAST_DATABASE_URL": url,
         "SHIMCAST_ALERTS_WORKER_ENABLED": "false",
+        "SHIMCAST_SOURCES_ENABLED": "false",  # fuzzed sources must not be polled
         "SHIMCAST_ALERTS_REFRESH_ENABLED": "false",
         "SHIMCAST_TUNE_INTERVAL_S": "0",
         "SHIMCAST_WEBHOOK_ALLOWED_NETWORKS": "127.0.0.0/8",

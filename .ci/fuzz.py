@@ -3,10 +3,11 @@
 For each database: a fresh database, migrated, with a two-head demo fleet and an admin key;
 uvicorn on a free loopback port with every background sender off (no webhook deliveries, no
 connector polling fuzzed source URLs, no refresh timer); then ``st run`` over every operation
-of /openapi.json for a fixed time budget with a fixed seed, failing on any 5xx, undocumented
+of /openapi.json with a fixed number of examples and a fixed seed (so a run here repeats in CI:
+a time budget would let a faster machine explore further), failing on any 5xx, undocumented
 status or response-schema violation.
 
-    .venv/bin/python .ci/fuzz.py [--max-time 75]
+    .venv/bin/python .ci/fuzz.py [--max-examples 20]
 
 PostgreSQL is used when TEST_DATABASE_URL is set (as .ci/run sets it).
 """
@@ -45,7 +46,7 @@ def shimcast(args: list[str], env: dict) -> str:
     return result.stdout
 
 
-def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str]:
+def fuzz(name: str, url: str, max_examples: int, log_dir: Path) -> tuple[bool, str]:
     env = {
         **os.environ,
         "SHIMCAST_DATABASE_URL": url,
@@ -84,7 +85,7 @@ def fuzz(name: str, url: str, max_time_s: int, log_dir: Path) -> tuple[bool, str
         run = subprocess.run(
             [str(BIN / "st"), "run", f"http://127.0.0.1:{port}/openapi.json"]
             + ["-H", f"Authorization: Bearer {key}", "--checks", CHECKS]
-            + ["--max-time", str(max_time_s), "--seed", SEED, "--workers", "1"]
+            + ["--max-examples", str(max_examples), "--seed", SEED, "--workers", "1"]
             + ["--request-timeout", "30", "--suppress-health-check", "all", "--no-color"],
             env=st_env,
             capture_output=True,
@@ -120,12 +121,14 @@ def only_tool_errors(output: str) -> bool:
 
 def main() -> int:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--max-time", type=int, default=75, help="seconds per database")
+    parser.add_argument(
+        "--max-examples", type=int, default=20, help="test cases per operation and phase"
+    )
     args = parser.parse_args()
     log_dir = Path(tempfile.mkdtemp(prefix="schemathesis-"))
     results = []
     with tempfile.TemporaryDirectory() as tmp:
-        results.append(fuzz("sqlite", f"sqlite:///{tmp}/fuzz.db", args.max_time, log_dir))
+        results.append(fuzz("sqlite", f"sqlite:///{tmp}/fuzz.db", args.max_examples, log_dir))
     postgres = os.environ.get("TEST_DATABASE_URL")
     if postgres:
         server = make_url(postgres)
@@ -135,7 +138,7 @@ def main() -> int:
             connection.execute(text(f'CREATE DATABASE "{name}"'))
         try:
             url = server.set(database=name).render_as_string(hide_password=False)
-            results.append(fuzz("postgresql", url, args.max_time, log_dir))
+            results.append(fuzz("postgresql", url, args.max_examples, log_dir))
         finally:
             with admin.connect() as connection:
                 connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))

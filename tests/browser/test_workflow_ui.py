@@ -409,7 +409,7 @@ def test_csv_and_pdf_downloads(tab, server):
         pytest.skip("this server has no CSV lists or PDF reports")
     page = tab.page
     tab.open("/")
-    site = server.get("/api/v1/heads?limit=1")["items"][0]["site"]
+    site = "Augsburg"  # a demo site; heads made by other tests may have none
     page.select_option("#f-site", site)
     heads_link = page.locator("#fleet-downloads a[data-download=csv]").first
     assert f"site={site}" in heads_link.get_attribute("href")

@@ -117,7 +117,8 @@ def resolve(host: str, port: int) -> list[Address]:
 
 
 def check_target(url: str, allowed: Sequence[Network]) -> None:
-    """Registration: the URL and every address its host resolves to now. Raises TargetRefused."""
+    """Registration: the URL and every address its host resolves to now (a name that does not
+    resolve yet is left to the check at delivery). Raises TargetRefused."""
     problem = url_problem(url, allowed)
     if problem:
         raise TargetRefused(problem)
@@ -126,7 +127,7 @@ def check_target(url: str, allowed: Sequence[Network]) -> None:
     try:
         addresses = resolve(parts.hostname, port)
     except OSError:
-        raise TargetRefused("its host does not resolve") from None
+        return  # not resolvable (yet): every delivery resolves and checks it before connecting
     for address in addresses:
         problem = address_problem(address, allowed)
         if problem:

@@ -73,15 +73,20 @@ def assert_same(left: dict, right: dict) -> None:
         if key == "current_total":
             continue
         a, b = dict(left[key]), dict(right[key])
-        a.pop("as_of"), b.pop("as_of")  # the forecasts are made at the moment of the call
+        # The forecasts are made at the moment of each call: the estimate moves on by the growth
+        # over the seconds between them, and a due date may shift by about that time (a slow
+        # machine takes several seconds between the two calls).
+        elapsed_s = abs(
+            datetime.fromisoformat(a.pop("as_of")) - datetime.fromisoformat(b.pop("as_of"))
+        ).total_seconds()
         for field in a:
             x, y = a[field], b[field]
             if isinstance(x, float):
-                assert math.isclose(x, y, rel_tol=1e-6), (key, field, x, y)
-            elif isinstance(x, dict):  # due dates: the same to within the call's second
+                assert math.isclose(x, y, rel_tol=1e-4), (key, field, x, y)
+            elif isinstance(x, dict):  # due dates
                 for q in x:
                     dx = datetime.fromisoformat(x[q]) - datetime.fromisoformat(y[q])
-                    assert abs(dx.total_seconds()) < 5, (key, field, q)
+                    assert abs(dx.total_seconds()) < elapsed_s + 5, (key, field, q)
             else:
                 assert x == y, (key, field)
         assert a["n_readings"] == 30 and a["due"] is not None

@@ -22,19 +22,30 @@ def read_events(stream) -> list[tuple[int, dict]]:
 def test_last_event_id_replays_what_was_missed(app, auth):
     with ServerThread(app) as server, httpx.Client(base_url=server.url, timeout=10) as http:
         http.post("/api/v1/heads", json={"serial": "DSH-0001"}, headers=auth["admin"])
-        response = http.post(
-            "/api/v1/heads/DSH-0001/axes/A/backlash",
-            json=readings([1.3 * LIMIT_DEG] * 20),
-            headers=auth["ingest"],
-        )
-        assert response.status_code == 201
+        # Three events: one alert per axis (the adjustment family is one alert), then an ack.
+        for axis in ("A", "C"):
+            response = http.post(
+                f"/api/v1/heads/DSH-0001/axes/{axis}/backlash",
+                json=readings([1.3 * LIMIT_DEG] * 20),
+                headers=auth["ingest"],
+            )
+            assert response.status_code == 201
+        firing = http.get("/api/v1/alerts", params={"axis": "A"}, headers=auth["read"]).json()
+        assert firing["total"] == 1
+        alert_id = firing["items"][0]["id"]
+        ack = http.post(f"/api/v1/alerts/{alert_id}/ack", json={}, headers=auth["maintain"])
+        assert ack.status_code == 200
         headers = {**auth["read"], "Last-Event-ID": "0"}
         with http.stream("GET", "/api/v1/events", headers=headers) as stream:
             missed = read_events(stream)
         assert len(missed) == 3
         ids = [event_id for event_id, _ in missed]
         assert ids == sorted(ids) and len(set(ids)) == 3
-        assert {m["type"] for _, m in missed} == {"alert.firing"}
+        assert [m["type"] for _, m in missed] == [
+            "alert.firing",
+            "alert.firing",
+            "alert.acknowledged",
+        ]
         headers["Last-Event-ID"] = str(ids[1])
         with http.stream("GET", "/api/v1/events", headers=headers) as stream:
             assert [event_id for event_id, _ in read_events(stream)] == [ids[2]]

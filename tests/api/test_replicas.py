@@ -40,6 +40,8 @@ class Replica:
             SHIMCAST_LEADER_POLL_S="0.2",
             SHIMCAST_TUNE_INTERVAL_S="0",
             SHIMCAST_LOG_LEVEL="info",
+            # The test's webhook receiver listens on loopback, which targets refuse by default.
+            SHIMCAST_WEBHOOK_ALLOWED_NETWORKS="127.0.0.0/8",
         )
         self.log_path = log_dir / f"{name}.log"
         self.log = open(self.log_path, "wb")  # noqa: SIM115 - closed in stop()

@@ -2,6 +2,7 @@
 
 import asyncio
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 from shimcast import periodic
 from shimcast.alerts.hub import AlertHub
@@ -30,7 +31,9 @@ def test_stop_returns_within_its_bound_and_names_the_stuck_task(tmp_path, monkey
         await runner.stop()
         return time.monotonic() - started
 
-    elapsed_s = asyncio.run(scenario())
+    # A loop of its own in a thread: the browser tests leave Playwright's loop running here.
+    with ThreadPoolExecutor(1) as pool:
+        elapsed_s = pool.submit(asyncio.run, scenario()).result(timeout=30)
     engine.dispose()
     assert elapsed_s < 5.0
     assert runner.tasks == []

@@ -3,6 +3,7 @@
 import os
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from urllib.parse import quote
 
 import pytest
 
@@ -456,3 +457,48 @@ def test_stored_markup_is_shown_as_text_not_run(tab, server):
     tab.open(f"/heads/{serial}")
     assert payload in tab.page.inner_text("body")
     assert tab.errors == []
+
+
+def test_markup_in_a_serial_site_note_or_job_is_text(tab, server):
+    # Every interpolation of html`…` (format.js) is escaped: a serial typed into the address bar,
+    # a site name, an acknowledgement note and a job's note and assignee render as their text.
+    payload = '<img src=x onerror="window.__xss=1">'
+    serial = "XSS-2"
+    response = server.api(
+        "POST", "/api/v1/heads", "admin", json={"serial": serial, "name": "n", "site": payload}
+    )
+    assert response.status_code == 201, response.text
+    post_readings_above_limit(server, serial, "A", 0.012)
+    firing = server.get(f"/api/v1/alerts?serial={serial}&axis=A&status=firing")["items"]
+    assert firing, "readings above the limit should fire an alert"
+    ack = server.api(
+        "POST", f"/api/v1/alerts/{firing[0]['id']}/ack", "maintain", json={"note": payload}
+    )
+    assert ack.status_code == 200, ack.text
+    job = server.api(
+        "POST",
+        f"/api/v1/heads/{serial}/axes/A/jobs",
+        "maintain",
+        json={
+            "planned_for": (datetime.now(UTC) + timedelta(days=3)).isoformat(),
+            "note": payload,
+            "assignee": payload,
+        },
+    )
+    assert job.status_code == 201, job.text
+    tab.open(f"/?site={quote(payload)}")
+    assert tab.page.input_value("#f-site") == payload
+    assert serial in visible_serials(tab.page)  # XSS-1 of the test above shares the site
+    for path in (f"/heads/{serial}", f"/heads/{serial}/axes/A"):
+        tab.open(path)
+        tab.page.wait_for_selector("#alerts li[data-alert-id]")
+        assert f"“{payload}”" in tab.page.inner_text("#alerts"), path
+        assert payload in tab.page.inner_text("#jobs"), path
+        assert tab.page.evaluate("window.__xss === undefined"), path
+        assert tab.page.locator("img[src=x]").count() == 0, path
+    # An axis page for a serial that cannot exist: the not-found line shows the serial as text.
+    tab.open(f"/heads/{quote(payload, safe='')}/axes/A")
+    assert payload in tab.page.inner_text("#axis-sub")
+    assert tab.page.evaluate("window.__xss === undefined")
+    assert tab.page.locator("img[src=x]").count() == 0
+    assert tab.errors == [] or all("404" in e for e in tab.errors), tab.errors

@@ -1,7 +1,7 @@
 // Alert lists with acknowledge buttons, shared by the head and axis pages. The text is built
 // from the alert's rule and details, so it follows the viewer's language and unit.
 import { api, apiKey, describeError } from "./api.js";
-import { angleUnit, esc, fmtDate, fmtDateTime, fmtRelative, num, severityChipHtml } from "./format.js";
+import { angleUnit, fmtDate, fmtDateTime, fmtRelative, html, insertHtml, num, setHtml, severityChipHtml } from "./format.js";
 import { t } from "./i18n.js";
 import { askForKey } from "./shell.js";
 
@@ -14,7 +14,7 @@ export async function loadAlerts({ serial, axis, limit = 20 }) {
 /** Load and draw a page's alert list; ``query`` narrows it (serial, axis). */
 export async function refreshAlertList(list, available, query, renderOptions) {
   if (!available) {
-    list.innerHTML = `<li class="muted">${esc(t("alerts.unavailable"))}</li>`;
+    setHtml(list, html`<li class="muted">${t("alerts.unavailable")}</li>`);
     return;
   }
   try {
@@ -24,7 +24,7 @@ export async function refreshAlertList(list, available, query, renderOptions) {
     renderOptions?.onItems?.(page.items);
     renderAlerts(list, page.items, renderOptions);
   } catch (error) {
-    list.innerHTML = `<li class="muted">${esc(describeError(error))}</li>`;
+    setHtml(list, html`<li class="muted">${describeError(error)}</li>`);
   }
 }
 
@@ -74,36 +74,35 @@ function stateText(a) {
 
 /**
  * Draw ``items`` into ``list``. ``unitFor(alert)`` gives the axis's display unit; ``actions(alert)``
- * may add buttons (HTML) per alert; ``onChange`` runs after an acknowledgement.
+ * may add buttons (``html``) per alert; ``onChange`` runs after an acknowledgement.
  */
 export function renderAlerts(list, items, { withAxis = false, canAck = true, onChange, unitFor, actions } = {}) {
   if (!items.length) {
-    list.innerHTML = `<li class="muted">${esc(t("alerts.none"))}</li>`;
+    setHtml(list, html`<li class="muted">${t("alerts.none")}</li>`);
     return;
   }
   const firing = items.filter((a) => a.status === "firing");
   const bulk = canAck && firing.length > 1
-    ? `<li class="bulk"><label class="nowrap"><input type="checkbox" class="ack-all"> ${esc(t("alerts.select_all"))}</label>
-        <button type="button" class="secondary" data-ack-selected>${esc(t("alerts.ack_selected"))}</button></li>`
+    ? html`<li class="bulk"><label class="nowrap"><input type="checkbox" class="ack-all"> ${t("alerts.select_all")}</label>
+        <button type="button" class="secondary" data-ack-selected>${t("alerts.ack_selected")}</button></li>`
     : "";
-  list.innerHTML = bulk + items
+  setHtml(list, html`${bulk}${items
     .map((a) => {
       const text = alertText(a, unitFor ? unitFor(a) : undefined);
       const ack = a.status === "firing" && canAck
-        ? `<span class="ack">${firing.length > 1 ? `<input type="checkbox" class="ack-pick" data-pick="${a.id}" aria-label="${esc(t("alerts.pick", { text }))}">` : ""}
-           <input type="text" class="ack-note" data-note-for="${a.id}" placeholder="${esc(t("alerts.note"))}"
-             aria-label="${esc(t("alerts.note_for", { text }))}" maxlength="2000">
+        ? html`<span class="ack">${firing.length > 1 ? html`<input type="checkbox" class="ack-pick" data-pick="${a.id}" aria-label="${t("alerts.pick", { text })}">` : ""}
+           <input type="text" class="ack-note" data-note-for="${a.id}" placeholder="${t("alerts.note")}"
+             aria-label="${t("alerts.note_for", { text })}" maxlength="2000">
            <button type="button" class="secondary" data-ack="${a.id}"
-             aria-label="${esc(t("alerts.ack_one", { text }))}">${esc(t("alerts.ack"))}</button></span>`
+             aria-label="${t("alerts.ack_one", { text })}">${t("alerts.ack")}</button></span>`
         : "";
       const extra = actions ? actions(a) : "";
-      return `<li data-alert-id="${a.id}" data-status="${esc(a.status)}" data-rule="${esc(a.rule)}">
+      return html`<li data-alert-id="${a.id}" data-status="${a.status}" data-rule="${a.rule}">
         ${severityChipHtml(a.severity)}
-        <span class="summary">${withAxis ? `<b>${esc(a.axis)}</b> · ` : ""}${esc(text)}
-          <span class="span">${esc(t(`rule.${a.rule}`) === `rule.${a.rule}` ? a.rule : t(`rule.${a.rule}`))} · ${esc(stateText(a))}</span>
-          ${a.ack_note ? `<span class="span note">“${esc(a.ack_note)}”</span>` : ""}</span>${ack}${extra}</li>`;
-    })
-    .join("");
+        <span class="summary">${withAxis ? html`<b>${a.axis}</b> · ` : ""}${text}
+          <span class="span">${t(`rule.${a.rule}`) === `rule.${a.rule}` ? a.rule : t(`rule.${a.rule}`)} · ${stateText(a)}</span>
+          ${a.ack_note ? html`<span class="span note">“${a.ack_note}”</span>` : ""}</span>${ack}${extra}</li>`;
+    })}`);
   const acknowledge = async (ids, button) => {
     if (!apiKey()) {
       askForKey(t("alerts.ack_needs_key"));
@@ -118,7 +117,7 @@ export function renderAlerts(list, items, { withAxis = false, canAck = true, onC
       onChange?.();
     } catch (error) {
       button.disabled = false;
-      button.insertAdjacentHTML("afterend", `<span class="form-msg error" role="alert">${esc(describeError(error))}</span>`);
+      insertHtml(button, "afterend", html`<span class="form-msg error" role="alert">${describeError(error)}</span>`);
     }
   };
   for (const button of list.querySelectorAll("button[data-ack]")) {

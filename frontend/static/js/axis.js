@@ -6,7 +6,7 @@ import { refreshSources } from "./sources.js";
 import { parseReadingsCsv, serverRowErrors } from "./csv.js";
 import {
   DAY_MS, angleUnit, chipHtml, dueReasonKey, esc, fmtDate, fmtDateTime, fmtForce, fmtMm,
-  fmtNumber, fmtRelative, num, staleChipHtml, timeZone,
+  fmtNumber, fmtRelative, html, joinHtml, num, setHtml, staleChipHtml, tHtml, timeZone,
 } from "./format.js";
 import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
@@ -255,8 +255,8 @@ async function loadCompareOptions() {
   } catch {
     // No list to compare with; the trend itself is unaffected.
   }
-  select.innerHTML = `<option value="">${esc(t("compare.none"))}</option>` +
-    options.map(([v, label]) => `<option value="${esc(v)}">${esc(label)}</option>`).join("");
+  setHtml(select, html`<option value="">${t("compare.none")}</option>${
+    options.map(([v, label]) => html`<option value="${v}">${label}</option>`)}`);
   select.addEventListener("change", async () => {
     const key = select.value;
     const msg = document.getElementById("compare-msg");
@@ -326,7 +326,7 @@ function renderShim() {
   const s = state.shim;
   const el = document.getElementById("shim-body");
   if (!s) {
-    el.innerHTML = `<p class="muted">${esc(t("shim.none"))}</p>`;
+    setHtml(el, html`<p class="muted">${t("shim.none")}</p>`);
     return;
   }
   const u = U();
@@ -338,35 +338,35 @@ function renderShim() {
     ? t("shim.learned", { value: fmtNumber(s.learned_mm_per_deg, 3), sigma: fmtNumber(s.learned_sigma_mm_per_deg, 3), n: s.learned_n, source, model: fmtNumber(s.model_mm_per_deg, 3) })
     : t("shim.model", { value: fmtNumber(s.model_mm_per_deg, 3), model: known("drive", s.model), source });
   const defaults = (state.axis?.drive.default_fields || []).filter((f) => f === "shim_thickness_mm" || f === "wheel_pitch_radius_mm");
-  const warnings = defaults.map((f) => `<li data-default-warning="${f}">${esc(t(`shim.warn.${f}`))}</li>`).join("");
+  const warnings = defaults.map((f) => html`<li data-default-warning="${f}">${t(`shim.warn.${f}`)}</li>`);
   el.classList.remove("muted");
-  el.innerHTML = `
-    ${warnings ? `<ul class="warnings" role="note">${warnings}</ul>` : ""}
-    <p class="headline" data-testid="shim-headline">${esc(s.remove_deg > 0
+  setHtml(el, html`
+    ${warnings.length ? html`<ul class="warnings" role="note">${warnings}</ul>` : ""}
+    <p class="headline" data-testid="shim-headline">${s.remove_deg > 0
       ? t("shim.headline", { remove: u.angle(s.remove_deg), now: fmtMm(s.shim_now_mm), next: fmtMm(s.shim_new_mm) })
-      : t("shim.no_change"))}</p>
+      : t("shim.no_change")}</p>
     <dl class="kv">
-      <dt>${esc(t("shim.backlash_now"))}</dt><dd>${esc(u.angle(s.backlash_deg))} ± ${esc(u.angle(2 * s.backlash_sigma_deg))} (2σ)</dd>
-      <dt>${esc(t("shim.pitch_circle"))}</dt><dd>${fmtMm(s.backlash_linear_mm, { digits: 4 })}
+      <dt>${t("shim.backlash_now")}</dt><dd>${u.angle(s.backlash_deg)} ± ${u.angle(2 * s.backlash_sigma_deg)} (2σ)</dd>
+      <dt>${t("shim.pitch_circle")}</dt><dd>${fmtMm(s.backlash_linear_mm, { digits: 4 })}
         <span class="span">δ = β·r<sub>p</sub>, r<sub>p</sub> = ${fmtMm(state.axis?.wheel_pitch_radius_mm, { digits: 2 })}</span></dd>
-      <dt>${esc(t("shim.target"))}</dt><dd>${esc(u.angle(s.target_residual_deg))}</dd>
-      <dt>${esc(t("shim.remove"))}</dt><dd>${esc(u.angle(s.remove_deg))}
-        <span class="span">${esc(t("shim.conservative", { value: u.angle(s.remove_conservative_deg) }))}</span></dd>
-      <dt>${esc(t("shim.delta"))}</dt><dd>${fmtMm(s.shim_delta_mm, { digits: 4 })}
-        <span class="span">${esc(t("shim.conservative", { value: fmtMm(s.shim_delta_conservative_mm, { digits: 4 }) }))}</span></dd>
-      <dt>${esc(t("shim.now_new"))}</dt><dd><b>${fmtMm(s.shim_now_mm)} → ${fmtMm(s.shim_new_mm)}</b>
-        <span class="span">(${fmtMm(change, { signed: true })}; ${esc(t("shim.conservative", { value: fmtMm(s.shim_new_conservative_mm) }))})</span></dd>
-      <dt>${esc(t("shim.step"))}</dt><dd>${fmtMm(s.step_mm)}</dd>
-      <dt>${esc(t("shim.sensitivity"))}</dt><dd>${esc(sensitivity)}</dd>
-      <dt>${esc(t("drive.lead_angle_deg"))}</dt><dd>${fmtNumber(s.lead_angle_deg, 3, "°")}</dd>
-      <dt>${esc(t("shim.forces"))}</dt><dd>F<sub>t</sub> ${fmtForce(s.tangential_force_n)} ·
+      <dt>${t("shim.target")}</dt><dd>${u.angle(s.target_residual_deg)}</dd>
+      <dt>${t("shim.remove")}</dt><dd>${u.angle(s.remove_deg)}
+        <span class="span">${t("shim.conservative", { value: u.angle(s.remove_conservative_deg) })}</span></dd>
+      <dt>${t("shim.delta")}</dt><dd>${fmtMm(s.shim_delta_mm, { digits: 4 })}
+        <span class="span">${t("shim.conservative", { value: fmtMm(s.shim_delta_conservative_mm, { digits: 4 }) })}</span></dd>
+      <dt>${t("shim.now_new")}</dt><dd><b>${fmtMm(s.shim_now_mm)} → ${fmtMm(s.shim_new_mm)}</b>
+        <span class="span">(${fmtMm(change, { signed: true })}; ${t("shim.conservative", { value: fmtMm(s.shim_new_conservative_mm) })})</span></dd>
+      <dt>${t("shim.step")}</dt><dd>${fmtMm(s.step_mm)}</dd>
+      <dt>${t("shim.sensitivity")}</dt><dd>${sensitivity}</dd>
+      <dt>${t("drive.lead_angle_deg")}</dt><dd>${fmtNumber(s.lead_angle_deg, 3, "°")}</dd>
+      <dt>${t("shim.forces")}</dt><dd>F<sub>t</sub> ${fmtForce(s.tangential_force_n)} ·
         F<sub>a</sub> ${fmtForce(s.axial_force_n)}</dd>
-      <dt>${esc(t("shim.clamping"))}</dt><dd>${s.clamping_ok ? `<span class="ok-text">✓ ${esc(t("shim.ok"))}</span>` : `<span class="bad-text">✗ ${esc(t("shim.insufficient"))}</span>`}
-        <span class="span">${esc(t("shim.needs", { need: fmtForce(s.clamping_force_required_n), have: fmtForce(s.clamping_force_capacity_n) }))}</span></dd>
-      ${s.operating_temperature_c !== null && s.operating_temperature_c !== undefined ? `<dt>${esc(t("shim.temperature"))}</dt><dd>${fmtNumber(s.operating_temperature_c, 1, " °C")}</dd>` : ""}
+      <dt>${t("shim.clamping")}</dt><dd>${s.clamping_ok ? html`<span class="ok-text">✓ ${t("shim.ok")}</span>` : html`<span class="bad-text">✗ ${t("shim.insufficient")}</span>`}
+        <span class="span">${t("shim.needs", { need: fmtForce(s.clamping_force_required_n), have: fmtForce(s.clamping_force_capacity_n) })}</span></dd>
+      ${s.operating_temperature_c !== null && s.operating_temperature_c !== undefined ? html`<dt>${t("shim.temperature")}</dt><dd>${fmtNumber(s.operating_temperature_c, 1, " °C")}</dd>` : ""}
     </dl>
-    ${s.notes.length ? `<ul class="notes">${s.notes.map((n) => `<li>${esc(n)}</li>`).join("")}</ul>` : ""}
-    ${s.remove_deg > 0 ? `<p><button type="button" class="secondary" id="shim-use">${esc(t("shim.use"))}</button></p>` : ""}`;
+    ${s.notes.length ? html`<ul class="notes">${s.notes.map((n) => html`<li>${n}</li>`)}</ul>` : ""}
+    ${s.remove_deg > 0 ? html`<p><button type="button" class="secondary" id="shim-use">${t("shim.use")}</button></p>` : ""}`);
   document.getElementById("shim-use")?.addEventListener("click", () => {
     document.getElementById("adj-shim").value = change.toFixed(3);
     document.getElementById("adj-before").value = U().value(s.backlash_deg);
@@ -380,22 +380,22 @@ function renderShim() {
 function renderHeader() {
   const a = state.axis;
   const u = U();
-  document.getElementById("axis-title").innerHTML =
-    `${esc(t("axis.title", { serial, axis: axisName }))} ${chipHtml(a.status)}${a.stale ? ` ${staleChipHtml(a.last_measured_at)}` : ""}`;
+  setHtml(document.getElementById("axis-title"),
+    html`${t("axis.title", { serial, axis: axisName })} ${chipHtml(a.status)}${a.stale ? html` ${staleChipHtml(a.last_measured_at)}` : ""}`);
   let due;
-  if (a.status === "overdue") due = `<span class="bad-text">${esc(t("axis.adjust_now"))}</span>`;
+  if (a.status === "overdue") due = html`<span class="bad-text">${t("axis.adjust_now")}</span>`;
   else if (a.due_p50) {
-    due = esc(t("axis.next", { when: fmtDate(a.due_p50), rel: fmtRelative(a.due_p50) }));
-    due += a.due_p10 && a.due_p90 ? esc(t("axis.band", { p10: fmtDate(a.due_p10), p90: fmtDate(a.due_p90) }))
-      : ` <span class="why" data-why="why.no_band">(${esc(t("why.no_band"))})</span>`;
-  } else due = `<span class="why" data-why="${dueReasonKey(a.due_reason)}">${esc(t("axis.no_due", { why: t(dueReasonKey(a.due_reason)) }))}</span>`;
-  document.getElementById("axis-sub").innerHTML = [
-    a.backlash_deg === null ? esc(t("axis.no_backlash", { limit: u.angle(a.limit_deg) }))
-      : t("axis.backlash", { value: `<b>${esc(u.angle(a.backlash_deg))}</b>`, limit: esc(u.angle(a.limit_deg)) }),
-    a.growth_deg_per_day === null ? "" : esc(t("axis.growth", { value: u.growth(a.growth_deg_per_day) })),
+    due = html`${t("axis.next", { when: fmtDate(a.due_p50), rel: fmtRelative(a.due_p50) })}${a.due_p10 && a.due_p90
+      ? t("axis.band", { p10: fmtDate(a.due_p10), p90: fmtDate(a.due_p90) })
+      : html` <span class="why" data-why="why.no_band">(${t("why.no_band")})</span>`}`;
+  } else due = html`<span class="why" data-why="${dueReasonKey(a.due_reason)}">${t("axis.no_due", { why: t(dueReasonKey(a.due_reason)) })}</span>`;
+  setHtml(document.getElementById("axis-sub"), joinHtml([
+    a.backlash_deg === null ? t("axis.no_backlash", { limit: u.angle(a.limit_deg) })
+      : tHtml("axis.backlash", { value: html`<b>${u.angle(a.backlash_deg)}</b>`, limit: u.angle(a.limit_deg) }),
+    a.growth_deg_per_day === null ? "" : t("axis.growth", { value: u.growth(a.growth_deg_per_day) }),
     due,
-    esc(t("axis.last", { when: fmtDateTime(a.last_measured_at) })),
-  ].filter(Boolean).join(" · ");
+    t("axis.last", { when: fmtDateTime(a.last_measured_at) }),
+  ].filter((part) => String(part)), " · "));
   for (const el of document.querySelectorAll(".unit-name")) el.textContent = u.name;
 }
 
@@ -421,7 +421,7 @@ async function refreshJobs() {
     const page = await loadJobs({ serial, axis: axisName, status: "open" });
     renderJobs(body, page.items, { unitFor: U, onChange: refreshAfterWrite, serial });
   } catch (error) {
-    body.innerHTML = `<p class="muted">${esc(describeError(error))}</p>`;
+    setHtml(body, html`<p class="muted">${describeError(error)}</p>`);
   }
 }
 
@@ -472,11 +472,9 @@ async function drawPositioning() {
     ["E", "pos.E", fig.systematic_deviation_deg], ["M", "pos.M", fig.mean_bidirectional_range_deg],
   ];
   const temp = run.temperature_c !== null ? t("pos.at_temp", { temp: fmtNumber(run.temperature_c, 1, " °C") }) : "";
-  document.getElementById("pos-figures").innerHTML =
-    `<caption class="sub" style="text-align:left">${esc(t("pos.run_of", { when: fmtDateTime(run.measured_at) }))}${esc(temp)}</caption>` +
-    `<thead><tr><th scope="col">${esc(t("pos.figure"))}</th><th scope="col">ISO 230-2</th><th scope="col" class="num">${esc(t("pos.value"))}</th></tr></thead><tbody>` +
-    rows.map(([sym, key, v]) => `<tr><th scope="row">${sym}</th><td>${esc(t(key))}</td><td class="num" data-figure="${sym}">${esc(u.angle(v))}</td></tr>`).join("") +
-    "</tbody>";
+  setHtml(document.getElementById("pos-figures"),
+    html`<caption class="sub" style="text-align:left">${t("pos.run_of", { when: fmtDateTime(run.measured_at) })}${temp}</caption><thead><tr><th scope="col">${t("pos.figure")}</th><th scope="col">ISO 230-2</th><th scope="col" class="num">${t("pos.value")}</th></tr></thead><tbody>${
+      rows.map(([sym, key, v]) => html`<tr><th scope="row">${sym}</th><td>${t(key)}</td><td class="num" data-figure="${sym}">${u.angle(v)}</td></tr>`)}</tbody>`);
   document.getElementById("pos-sub").textContent =
     t("pos.sub", { n: page.total, when: fmtDate(run.measured_at), targets: run.targets_deg.length });
   const past = [...page.items].reverse();
@@ -579,17 +577,17 @@ function renderPreview(serverErrors = new Map()) {
   const bad = p.rows.filter((r) => r.errors.length || serverErrors.has(r));
   wrap.classList.remove("hidden");
   const u = U();
-  table.innerHTML = `<thead><tr><th scope="col">${esc(t("csv.line"))}</th><th scope="col">${esc(t("csv.time", { zone: timeZone }))}</th>
-      <th scope="col" class="num">${esc(t("csv.backlash", { unit: u.name }))}</th><th scope="col" class="num">${esc(t("csv.temp"))}</th>
-      <th scope="col">${esc(t("csv.check"))}</th></tr></thead><tbody>` +
+  setHtml(table, html`<thead><tr><th scope="col">${t("csv.line")}</th><th scope="col">${t("csv.time", { zone: timeZone })}</th>
+      <th scope="col" class="num">${t("csv.backlash", { unit: u.name })}</th><th scope="col" class="num">${t("csv.temp")}</th>
+      <th scope="col">${t("csv.check")}</th></tr></thead><tbody>${
     p.rows.map((r) => {
       const errors = [...r.errors, ...(serverErrors.get(r) || [])];
-      return `<tr class="${errors.length ? "bad" : ""}" data-line="${r.line}">
-        <td>${r.line}</td><td>${r.measured_at ? fmtDateTime(r.measured_at) : esc(r.cells[p.columns.time] ?? "")}</td>
-        <td class="num">${r.backlash_deg === null ? esc(r.cells[p.columns.value] ?? "") : esc(u.angle(r.backlash_deg))}</td>
+      return html`<tr class="${errors.length ? "bad" : ""}" data-line="${r.line}">
+        <td>${r.line}</td><td>${r.measured_at ? fmtDateTime(r.measured_at) : r.cells[p.columns.time] ?? ""}</td>
+        <td class="num">${r.backlash_deg === null ? r.cells[p.columns.value] ?? "" : u.angle(r.backlash_deg)}</td>
         <td class="num">${r.temperature_c === null ? "" : num(r.temperature_c, 1)}</td>
-        <td class="${errors.length ? "err" : ""}">${errors.length ? errors.map((e) => `${esc(e.field)}: ${esc(e.msg)}`).join("; ") : "✓"}</td></tr>`;
-    }).join("") + "</tbody>";
+        <td class="${errors.length ? "err" : ""}">${errors.length ? errors.map((e) => `${e.field}: ${e.msg}`).join("; ") : "✓"}</td></tr>`;
+    })}</tbody>`);
   button.disabled = bad.length > 0 || !p.rows.length;
   const sepName = t({ ";": "csv.sep.semicolon", ",": "csv.sep.comma", "\t": "csv.sep.tab" }[p.separator]);
   const summary = t("csv.summary", { file: csv.fileName, n: p.rows.length, sep: sepName, units: p.unitNote, zone: timeZone });
@@ -675,7 +673,7 @@ function renderDownloads(available) {
     links.push({ kind: "csv", label: t("exports.csv_adjustments", { axis: axisName }), href: csvHref(`${base}/adjustments?limit=1000`) });
     if (available.alerts) links.push({ kind: "csv", label: t("exports.csv_alerts"), href: csvHref(`/api/v1/alerts?serial=${enc(serial)}&axis=${enc(axisName)}&limit=1000`) });
   }
-  document.getElementById("axis-downloads").innerHTML = links.length ? `${esc(t("exports.label"))} ${downloadsHtml(links)}` : "";
+  setHtml(document.getElementById("axis-downloads"), links.length ? html`${t("exports.label")} ${downloadsHtml(links)}` : html``);
 }
 
 /** No such axis (or it failed to load): say so, and leave no panel on "Loading…". */
@@ -683,8 +681,8 @@ function showNotFound(message) {
   showBanner(message);
   document.getElementById("axis-title").textContent = t("axis.not_found_title");
   for (const section of document.querySelectorAll("main section, main .grid2, main .grid-axis")) section.classList.add("hidden");
-  document.getElementById("axis-sub").innerHTML =
-    `<a href="/heads/${enc(serial)}">${esc(serial)}</a> · <a href="/">${esc(t("head.back_to_fleet"))}</a>`;
+  setHtml(document.getElementById("axis-sub"),
+    html`<a href="/heads/${enc(serial)}">${serial}</a> · <a href="/">${t("head.back_to_fleet")}</a>`);
 }
 
 async function main() {

@@ -1,13 +1,13 @@
 // Downloads: CSV of a list (?format=csv) and the PDF reports. A plain link works on a
 // public-read server; with a key in this tab the file is fetched with the Bearer header.
 import { apiKey, authHeaders, describeError, ApiError } from "./api.js";
-import { esc } from "./format.js";
+import { html, insertHtml, joinHtml } from "./format.js";
 import { t } from "./i18n.js";
 
 /** ``[{href, label, kind}]`` as a row of download links (kind: "csv" or "pdf"). */
 export function downloadsHtml(links) {
-  return links.map((l) => `<a class="download ${l.kind}" href="${esc(l.href)}" data-download="${esc(l.kind)}"
-      download>${esc(l.label)}</a>`).join(" ");
+  return joinHtml(links.map((l) => html`<a class="download ${l.kind}" href="${l.href}" data-download="${l.kind}"
+      download>${l.label}</a>`), " ");
 }
 
 /** The CSV form of a list path: the same query with ``format=csv``. */
@@ -47,7 +47,7 @@ export function bindDownloads(root) {
     try {
       await download(link);
     } catch (error) {
-      link.insertAdjacentHTML("afterend", ` <span class="form-msg error" role="alert">${esc(t("exports.failed", { error: describeError(error) }))}</span>`);
+      insertHtml(link, "afterend", html` <span class="form-msg error" role="alert">${t("exports.failed", { error: describeError(error) })}</span>`);
     }
   });
 }

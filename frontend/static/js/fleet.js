@@ -2,7 +2,7 @@
 import { api, describeError, features } from "./api.js";
 import {
   DAY_MS, STATUS_COLOR, STATUS_RANK, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
-  fmtDate, fmtRelative, fmtShort, growthHtml, num, staleChipHtml,
+  fmtDate, fmtRelative, fmtShort, growthHtml, html, num, setHtml, staleChipHtml,
 } from "./format.js";
 import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
@@ -53,7 +53,7 @@ function renderDownloads() {
   if (state.q.trim()) p.set("q", state.q.trim());
   const links = [{ kind: "csv", label: t("exports.csv_heads"), href: csvHref(`/api/v1/heads?${p}`) }];
   if (state.available.jobs) links.push({ kind: "csv", label: t("exports.csv_jobs"), href: csvHref("/api/v1/jobs?status=open&limit=1000") });
-  el.innerHTML = `${esc(t("exports.label"))} ${downloadsHtml(links)}`;
+  setHtml(el, html`${t("exports.label")} ${downloadsHtml(links)}`);
 }
 
 async function loadHeads() {
@@ -109,31 +109,29 @@ function visibleHeads() {
 function axisCells(axis, serial) {
   const U = angleUnit(axis.wheel_pitch_radius_mm);
   const share = axis.backlash_deg !== null && axis.limit_deg ? axis.backlash_deg / axis.limit_deg : null;
-  const shareText = share === null ? "" : `<div class="span">${esc(t("fleet.share", { pct: num(share * 100, 0) }))}</div>`;
+  const shareText = share === null ? "" : html`<div class="span">${t("fleet.share", { pct: num(share * 100, 0) })}</div>`;
   const alerts = axis.open_alerts || 0;
   const axisHref = `/heads/${encodeURIComponent(serial)}/axes/${encodeURIComponent(axis.name)}`;
-  return `<td><a href="${axisHref}" aria-label="${esc(t("fleet.axis_link", { serial, axis: axis.name }))}">${esc(axis.name)}</a></td>
+  return html`<td><a href="${axisHref}" aria-label="${t("fleet.axis_link", { serial, axis: axis.name })}">${axis.name}</a></td>
     <td><div class="chips">${chipHtml(axis.status)}${axis.stale ? staleChipHtml(axis.last_measured_at) : ""}</div></td>
     <td class="num">${backlashHtml(axis, U)}${shareText}</td>
     <td class="num">${growthHtml(axis, U)}</td>
     <td>${dueHtml(axis)}</td>
     <td class="num"><span class="alerts-n${alerts ? "" : " zero"}" data-alerts="${alerts}">${alerts}</span></td>
-    <td class="nowrap">${axis.last_measured_at ? `${fmtShort(axis.last_measured_at)} <span class="span">${esc(fmtRelative(axis.last_measured_at))}</span>` : `<span class="muted">${esc(t("fleet.never"))}</span>`}</td>`;
+    <td class="nowrap">${axis.last_measured_at ? html`${fmtShort(axis.last_measured_at)} <span class="span">${fmtRelative(axis.last_measured_at)}</span>` : html`<span class="muted">${t("fleet.never")}</span>`}</td>`;
 }
 
 function headRows(head) {
   const href = `/heads/${encodeURIComponent(head.serial)}`;
   const n = Math.max(head.axes.length, 1);
-  const info = `<td class="serial headinfo" rowspan="${n}"><a href="${href}">${esc(head.serial)}</a>
-      <div class="span">${esc(head.name)}</div></td>
-    <td class="headinfo wide-only" rowspan="${n}">${esc(head.site)}<div class="span">${esc(head.machine)}</div></td>`;
-  if (!head.axes.length) return `<tr class="head-first" data-serial="${esc(head.serial)}">${info}<td colspan="7" class="muted">${esc(t("fleet.no_axes"))}</td></tr>`;
-  return head.axes
-    .map((axis, i) => {
-      const cells = axisCells(axis, head.serial);
-      return `<tr class="${i === 0 ? "head-first" : ""}" data-serial="${esc(head.serial)}" data-axis="${esc(axis.name)}" data-status="${esc(axis.status)}" data-stale="${axis.stale ? "1" : "0"}">${i === 0 ? info : ""}${cells}</tr>`;
-    })
-    .join("");
+  const info = html`<td class="serial headinfo" rowspan="${n}"><a href="${href}">${head.serial}</a>
+      <div class="span">${head.name}</div></td>
+    <td class="headinfo wide-only" rowspan="${n}">${head.site}<div class="span">${head.machine}</div></td>`;
+  if (!head.axes.length) return html`<tr class="head-first" data-serial="${head.serial}">${info}<td colspan="7" class="muted">${t("fleet.no_axes")}</td></tr>`;
+  return head.axes.map((axis, i) => {
+    const cells = axisCells(axis, head.serial);
+    return html`<tr class="${i === 0 ? "head-first" : ""}" data-serial="${head.serial}" data-axis="${axis.name}" data-status="${axis.status}" data-stale="${axis.stale ? "1" : "0"}">${i === 0 ? info : ""}${cells}</tr>`;
+  });
 }
 
 function renderTable({ keepShown = false } = {}) {
@@ -142,7 +140,7 @@ function renderTable({ keepShown = false } = {}) {
   // A few hundred heads at a time: the first rows are the ones due soonest, and a table of
   // thousands of rows costs seconds of layout.
   const shown = heads.slice(0, state.shown);
-  document.getElementById("fleet-body").innerHTML = shown.map(headRows).join("");
+  setHtml(document.getElementById("fleet-body"), html`${shown.map(headRows)}`);
   const more = document.getElementById("more");
   more.classList.toggle("hidden", shown.length >= heads.length);
   more.querySelector("span").textContent = t("fleet.showing", { shown: shown.length, n: heads.length });
@@ -156,8 +154,8 @@ function renderTable({ keepShown = false } = {}) {
 function renderSites() {
   const select = document.getElementById("f-site");
   const sites = [...new Set(state.heads.map((h) => h.site).filter(Boolean))].sort();
-  select.innerHTML = `<option value="">${esc(t("fleet.all_sites"))}</option>` +
-    sites.map((s) => `<option value="${esc(s)}">${esc(s)}</option>`).join("");
+  setHtml(select, html`<option value="">${t("fleet.all_sites")}</option>${
+    sites.map((s) => html`<option value="${s}">${s}</option>`)}`);
   select.value = sites.includes(state.site) ? state.site : "";
 }
 

@@ -160,24 +160,92 @@ export function esc(text) {
   })[c]);
 }
 
+/** HTML made by ``html`` (or vouched for with ``raw``): interpolated as it is, never escaped again. */
+export class SafeHtml {
+  constructor(text) {
+    this.text = text;
+  }
+
+  toString() {
+    return this.text;
+  }
+}
+
+/** Markup we built ourselves and trust as HTML (never data from the API or the viewer). */
+export function raw(text) {
+  return new SafeHtml(String(text ?? ""));
+}
+
+function interpolate(value) {
+  if (value instanceof SafeHtml) return value.text;
+  if (Array.isArray(value)) return value.map(interpolate).join("");
+  return esc(value);
+}
+
+/**
+ * The one way to build HTML: a tagged template that escapes every interpolation (text and
+ * attribute values alike), except ``SafeHtml`` (nested ``html``, ``raw``); an array is its items
+ * joined, each escaped the same way. ``html`<b>${name}</b>``` with name "<i>" gives "<b>&lt;i&gt;</b>".
+ */
+export function html(strings, ...values) {
+  let out = strings[0];
+  for (let i = 0; i < values.length; i += 1) out += interpolate(values[i]) + strings[i + 1];
+  return new SafeHtml(out);
+}
+
+/** ``items`` (text or SafeHtml) joined by ``separator``, each escaped unless already SafeHtml. */
+export function joinHtml(items, separator) {
+  return new SafeHtml(items.map(interpolate).join(interpolate(separator)));
+}
+
+/** A message whose placeholders may be HTML (SafeHtml values); the message and text values are escaped. */
+export function tHtml(key, vars = {}) {
+  const fragments = [];
+  const plain = {};
+  for (const [name, value] of Object.entries(vars)) {
+    if (value instanceof SafeHtml) {
+      plain[name] = `\u0000${fragments.length}\u0000`;
+      fragments.push(value.text);
+    } else {
+      plain[name] = String(value ?? "").replace(/\u0000/g, "");
+    }
+  }
+  return new SafeHtml(esc(t(key, plain)).replace(/\u0000(\d+)\u0000/g, (m, i) => fragments[Number(i)]));
+}
+
+function checked(fragment) {
+  if (!(fragment instanceof SafeHtml)) throw new TypeError("HTML must be built with html`…` (format.js)");
+  return fragment.text;
+}
+
+/** The only ``innerHTML`` assignment of the dashboard: ``fragment`` must come from ``html``. */
+export function setHtml(element, fragment) {
+  element.innerHTML = checked(fragment);
+}
+
+/** ``insertAdjacentHTML`` through the same check as ``setHtml``. */
+export function insertHtml(element, position, fragment) {
+  element.insertAdjacentHTML(position, checked(fragment));
+}
+
 export function chipHtml(status) {
   const s = STATUS_RANK[status] === undefined ? "unknown" : status;
-  return `<span class="chip ${s}" data-status="${s}" title="${esc(t(`status.${s}.title`))}">${esc(t(`status.${s}`))}</span>`;
+  return html`<span class="chip ${s}" data-status="${s}" title="${t(`status.${s}.title`)}">${t(`status.${s}`)}</span>`;
 }
 
 /** The "stale" chip: readings older than the site's interval. */
 export function staleChipHtml(lastMeasuredAt) {
-  return `<span class="chip stale" data-testid="stale-chip" title="${esc(t("stale.title", { when: fmtDate(lastMeasuredAt) }))}">${esc(t("stale"))}</span>`;
+  return html`<span class="chip stale" data-testid="stale-chip" title="${t("stale.title", { when: fmtDate(lastMeasuredAt) })}">${t("stale")}</span>`;
 }
 
 export function severityChipHtml(severity) {
   const s = SEVERITIES.includes(severity) ? severity : "info";
-  return `<span class="chip sev-${s}" data-severity="${esc(severity)}">${esc(t(`severity.${s}`))}</span>`;
+  return html`<span class="chip sev-${s}" data-severity="${severity}">${t(`severity.${s}`)}</span>`;
 }
 
 /** "–" with the reason as visible small text: every dash says why. */
 export function whyDash(reasonKey) {
-  return `<span class="muted why" data-why="${esc(reasonKey)}">– <span class="span">${esc(t(reasonKey))}</span></span>`;
+  return html`<span class="muted why" data-why="${reasonKey}">– <span class="span">${t(reasonKey)}</span></span>`;
 }
 
 /** Why an axis has no due date, from the API's due_reason. */
@@ -191,21 +259,21 @@ export function dueReasonKey(dueReason) {
 
 /** The next adjustment of an axis summary as HTML: "now", P50 with its P10–P90 span, or why not. */
 export function dueHtml(axis) {
-  if (axis.status === "overdue") return `<span class="bad-text">${esc(t("due.now"))}</span>`;
+  if (axis.status === "overdue") return html`<span class="bad-text">${t("due.now")}</span>`;
   if (!axis.due_p50) return whyDash(dueReasonKey(axis.due_reason));
   const span = axis.due_p10 && axis.due_p90
-    ? `<div class="span">${fmtShort(axis.due_p10)} – ${fmtShort(axis.due_p90)}</div>`
-    : `<div class="span why" data-why="why.no_band">${esc(t("why.no_band"))}</div>`;
-  return `<div class="nowrap">${fmtDate(axis.due_p50)} <span class="span">${esc(fmtRelative(axis.due_p50))}</span></div>${span}`;
+    ? html`<div class="span">${fmtShort(axis.due_p10)} – ${fmtShort(axis.due_p90)}</div>`
+    : html`<div class="span why" data-why="why.no_band">${t("why.no_band")}</div>`;
+  return html`<div class="nowrap">${fmtDate(axis.due_p50)} <span class="span">${fmtRelative(axis.due_p50)}</span></div>${span}`;
 }
 
 /** Backlash now of an axis summary, or why there is none. */
 export function backlashHtml(axis, U) {
-  return axis.backlash_deg === null || axis.backlash_deg === undefined ? whyDash("why.no_estimate") : esc(U.angle(axis.backlash_deg));
+  return axis.backlash_deg === null || axis.backlash_deg === undefined ? whyDash("why.no_estimate") : html`${U.angle(axis.backlash_deg)}`;
 }
 
 /** Growth per month of an axis summary, or why there is none. */
 export function growthHtml(axis, U) {
   return axis.growth_deg_per_day === null || axis.growth_deg_per_day === undefined
-    ? whyDash("why.no_estimate") : esc(U.growth(axis.growth_deg_per_day));
+    ? whyDash("why.no_estimate") : html`${U.growth(axis.growth_deg_per_day)}`;
 }

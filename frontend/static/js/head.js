@@ -3,8 +3,8 @@
 import { api, apiKey, describeError, enc, features } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
 import {
-  angleUnit, backlashHtml, chipHtml, dueHtml, esc, fmtDate, fmtDateTime, fmtMm, fmtRelative,
-  growthHtml, num, staleChipHtml,
+  angleUnit, backlashHtml, chipHtml, dueHtml, fmtDate, fmtDateTime, fmtMm, fmtRelative,
+  growthHtml, html, num, setHtml, staleChipHtml,
 } from "./format.js";
 import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
@@ -36,29 +36,29 @@ function unitOf(name) {
 
 function driveValue(value, unitText, U) {
   if (value === null || value === undefined) return "–";
-  if (unitText === "angle") return esc(U.angle(value));
+  if (unitText === "angle") return U.angle(value);
   if (typeof value === "number") {
     const text = Math.abs(value) < 1e-3 && value !== 0 ? value.toExponential(2)
       : Number.isInteger(value) ? num(value, 0) : num(value, value < 10 ? 3 : 1);
-    return esc(`${text}${unitText ? ` ${unitText}` : ""}`);
+    return `${text}${unitText ? ` ${unitText}` : ""}`;
   }
-  return esc(t(`drive.${value}`) === `drive.${value}` ? value : t(`drive.${value}`));
+  return t(`drive.${value}`) === `drive.${value}` ? value : t(`drive.${value}`);
 }
 
 function renderDrive() {
   const names = Object.keys(state.axes).sort();
-  const head = `<thead><tr><th scope="col">${esc(t("drive.parameter"))}</th>${names.map((n) =>
-    `<th scope="col" class="num">${esc(t("head.axis", { axis: n }))}
-      <button type="button" class="secondary small" data-edit-drive="${esc(n)}">${esc(t("drive.edit"))}</button></th>`).join("")}</tr></thead>`;
+  const head = html`<thead><tr><th scope="col">${t("drive.parameter")}</th>${names.map((n) =>
+    html`<th scope="col" class="num">${t("head.axis", { axis: n })}
+      <button type="button" class="secondary small" data-edit-drive="${n}">${t("drive.edit")}</button></th>`)}</tr></thead>`;
   const rows = DRIVE_ROWS.map(([key, u]) =>
-    `<tr data-field="${key}"><th scope="row">${esc(t(`drive.${key}`))}</th>${names.map((n) => {
+    html`<tr data-field="${key}"><th scope="row">${t(`drive.${key}`)}</th>${names.map((n) => {
       const axis = state.axes[n];
       const isDefault = (axis.drive.default_fields || []).includes(key);
-      return `<td class="num">${driveValue(axis.drive[key], u, unitOf(n))}${isDefault
-        ? ` <span class="default-tag" data-default="${key}" title="${esc(t("drive.default.title"))}">${esc(t("drive.default"))}</span>` : ""}</td>`;
-    }).join("")}</tr>`,
-  ).join("");
-  document.getElementById("drive").innerHTML = head + `<tbody>${rows}</tbody>`;
+      return html`<td class="num">${driveValue(axis.drive[key], u, unitOf(n))}${isDefault
+        ? html` <span class="default-tag" data-default="${key}" title="${t("drive.default.title")}">${t("drive.default")}</span>` : ""}</td>`;
+    })}</tr>`,
+  );
+  setHtml(document.getElementById("drive"), html`${head}<tbody>${rows}</tbody>`);
   for (const button of document.querySelectorAll("[data-edit-drive]")) {
     button.addEventListener("click", () => openDriveForm(button.dataset.editDrive));
   }
@@ -76,26 +76,26 @@ function openDriveForm(name) {
   const fields = DRIVE_ROWS.filter(([, , editable]) => editable).map(([key, u]) => {
     const isDefault = (axis.drive.default_fields || []).includes(key);
     const label = `${t(`drive.${key}`)}${u === "angle" ? ` (${U.name})` : u ? ` (${u})` : ""}`;
-    const tag = isDefault ? ` <span class="default-tag">${esc(t("drive.default"))}</span>` : "";
+    const tag = isDefault ? html` <span class="default-tag">${t("drive.default")}</span>` : "";
     if (key === "shim_model") {
-      return `<div class="field"><label for="drive-${key}">${esc(label)}${tag}</label>
+      return html`<div class="field"><label for="drive-${key}">${label}${tag}</label>
         <select id="drive-${key}" name="${key}">${["axial_pitch", "lead_angle"].map((m) =>
-          `<option value="${m}"${axis.drive[key] === m ? " selected" : ""}>${esc(t(`drive.${m}`))}</option>`).join("")}</select></div>`;
+          html`<option value="${m}"${axis.drive[key] === m ? html` selected` : ""}>${t(`drive.${m}`)}</option>`)}</select></div>`;
     }
     // A default pitch radius stays blank (the server derives it); its value is the placeholder.
     const derived = key === "wheel_pitch_radius_mm" && axis.drive.wheel_pitch_radius_is_default;
     const value = derived ? "" : u === "angle" ? U.value(axis.drive[key]) : axis.drive[key];
     const step = key === "worm_starts" || key === "wheel_teeth" ? "1" : "any";
-    return `<div class="field"><label for="drive-${key}">${esc(label)}${tag}</label>
-      <input id="drive-${key}" name="${key}" type="number" step="${step}" value="${esc(value)}"
-        ${derived ? `placeholder="${esc(num(axis.drive[key], 3))}"` : ""}></div>`;
-  }).join("");
-  form.innerHTML = `<h3>${esc(t("drive.edit_title", { axis: name }))}</h3>
-    <p class="sub">${esc(t("drive.edit_help"))}</p>
+    return html`<div class="field"><label for="drive-${key}">${label}${tag}</label>
+      <input id="drive-${key}" name="${key}" type="number" step="${step}" value="${value}"
+        ${derived ? html`placeholder="${num(axis.drive[key], 3)}"` : ""}></div>`;
+  });
+  setHtml(form, html`<h3>${t("drive.edit_title", { axis: name })}</h3>
+    <p class="sub">${t("drive.edit_help")}</p>
     <div class="stack">${fields}</div>
-    <div class="actions"><button type="submit" class="primary">${esc(t("drive.save"))}</button>
-      <button type="button" class="secondary" id="drive-cancel">${esc(t("common.cancel"))}</button></div>
-    <div class="form-msg" id="drive-msg" role="status" aria-live="polite"></div>`;
+    <div class="actions"><button type="submit" class="primary">${t("drive.save")}</button>
+      <button type="button" class="secondary" id="drive-cancel">${t("common.cancel")}</button></div>
+    <div class="form-msg" id="drive-msg" role="status" aria-live="polite"></div>`);
   form.classList.remove("hidden");
   form.querySelector("#drive-cancel").addEventListener("click", () => {
     form.classList.add("hidden");
@@ -137,26 +137,26 @@ async function submitDrive(event) {
 function axisCardHtml(axis) {
   const href = `/heads/${enc(serial)}/axes/${enc(axis.name)}`;
   const U = unitOf(axis.name);
-  return `<section class="panel axis-card" data-axis="${esc(axis.name)}" aria-labelledby="axis-${esc(axis.name)}-title">
-    <header><h2 id="axis-${esc(axis.name)}-title">${esc(t("head.axis", { axis: axis.name }))}</h2>
+  return html`<section class="panel axis-card" data-axis="${axis.name}" aria-labelledby="axis-${axis.name}-title">
+    <header><h2 id="axis-${axis.name}-title">${t("head.axis", { axis: axis.name })}</h2>
       <div class="chips">${chipHtml(axis.status)}${axis.stale ? staleChipHtml(axis.last_measured_at) : ""}</div></header>
     <div class="stats">
-      <div><span class="label">${esc(t("head.backlash_now"))}</span><span class="big">${backlashHtml(axis, U)}</span>
-        <span class="span">${esc(t("head.limit", { limit: U.angle(axis.limit_deg) }))}</span></div>
-      <div><span class="label">${esc(t("head.growth"))}</span><span>${growthHtml(axis, U)}</span></div>
-      <div><span class="label">${esc(t("head.next"))}</span>${dueHtml(axis)}</div>
-      <div><span class="label">${esc(t("head.last"))}</span><span>${axis.last_measured_at ? fmtDate(axis.last_measured_at) : esc(t("fleet.never"))}</span>
-        <span class="span">${esc(fmtRelative(axis.last_measured_at))} · ${esc(t("head.n_readings", { n: axis.n_readings }))}</span></div>
+      <div><span class="label">${t("head.backlash_now")}</span><span class="big">${backlashHtml(axis, U)}</span>
+        <span class="span">${t("head.limit", { limit: U.angle(axis.limit_deg) })}</span></div>
+      <div><span class="label">${t("head.growth")}</span><span>${growthHtml(axis, U)}</span></div>
+      <div><span class="label">${t("head.next")}</span>${dueHtml(axis)}</div>
+      <div><span class="label">${t("head.last")}</span><span>${axis.last_measured_at ? fmtDate(axis.last_measured_at) : t("fleet.never")}</span>
+        <span class="span">${fmtRelative(axis.last_measured_at)} · ${t("head.n_readings", { n: axis.n_readings })}</span></div>
     </div>
-    <div class="chart small" id="trend-${esc(axis.name)}" role="img"
-         aria-label="${esc(t("head.trend_aria", { axis: axis.name }))}"></div>
-    <p><a href="${href}">${esc(t("head.open_axis", { axis: axis.name }))}</a></p>
+    <div class="chart small" id="trend-${axis.name}" role="img"
+         aria-label="${t("head.trend_aria", { axis: axis.name })}"></div>
+    <p><a href="${href}">${t("head.open_axis", { axis: axis.name })}</a></p>
   </section>`;
 }
 
 function renderAxes() {
   const names = Object.keys(state.axes).sort();
-  document.getElementById("axes").innerHTML = names.map((n) => axisCardHtml(state.axes[n])).join("");
+  setHtml(document.getElementById("axes"), html`${names.map((n) => axisCardHtml(state.axes[n]))}`);
 }
 
 async function drawTrend(name) {
@@ -196,17 +196,17 @@ async function drawTrend(name) {
 function renderAdjustments(items) {
   const body = document.getElementById("adjustments");
   if (!items.length) {
-    body.innerHTML = `<tr><td colspan="6" class="muted">${esc(t("head.no_adjustments"))}</td></tr>`;
+    setHtml(body, html`<tr><td colspan="6" class="muted">${t("head.no_adjustments")}</td></tr>`);
     return;
   }
-  body.innerHTML = items.slice(0, 12).map((a) => {
+  setHtml(body, html`${items.slice(0, 12).map((a) => {
     const U = unitOf(a.axis);
-    return `<tr>
-      <td>${fmtDateTime(a.performed_at)}</td><td>${esc(a.axis)}</td>
+    return html`<tr>
+      <td>${fmtDateTime(a.performed_at)}</td><td>${a.axis}</td>
       <td class="num">${fmtMm(a.shim_change_mm, { signed: true })}</td>
-      <td class="num">${esc(U.angle(a.backlash_before_deg))}</td><td class="num">${esc(U.angle(a.backlash_after_deg))}</td>
-      <td class="wrap">${esc(a.technician || "")}</td></tr>`;
-  }).join("");
+      <td class="num">${U.angle(a.backlash_before_deg)}</td><td class="num">${U.angle(a.backlash_after_deg)}</td>
+      <td class="wrap">${a.technician || ""}</td></tr>`;
+  })}`);
 }
 
 let adjustments = [];
@@ -242,7 +242,7 @@ async function refreshJobs() {
     const page = await loadJobs({ serial, status: "open" });
     renderJobs(body, page.items, { withAxis: true, unitFor: unitOf, onChange: refreshAll, serial });
   } catch (error) {
-    body.innerHTML = `<p class="muted">${esc(describeError(error))}</p>`;
+    setHtml(body, html`<p class="muted">${describeError(error)}</p>`);
   }
 }
 
@@ -251,7 +251,7 @@ async function refreshAll() {
   state.head = head;
   const axes = await Promise.all(head.axes.map((a) => api(`/api/v1/heads/${enc(serial)}/axes/${enc(a.name)}`)));
   state.axes = Object.fromEntries(axes.map((a) => [a.name, a]));
-  document.getElementById("head-title").innerHTML = `${esc(head.serial)} ${chipHtml(head.status)}`;
+  setHtml(document.getElementById("head-title"), html`${head.serial} ${chipHtml(head.status)}`);
   document.getElementById("head-sub").textContent =
     [head.name, head.machine, head.site].filter(Boolean).join(" · ");
   renderAxes();
@@ -273,7 +273,7 @@ function renderDownloads(available) {
     }
   }
   const el = document.getElementById("head-downloads");
-  el.innerHTML = links.length ? `${esc(t("exports.label"))} ${downloadsHtml(links)}` : "";
+  setHtml(el, links.length ? html`${t("exports.label")} ${downloadsHtml(links)}` : html``);
 }
 
 /** No such head (or it failed to load): say so, and leave no panel on "Loading…". */
@@ -281,7 +281,7 @@ function showNotFound(message) {
   showBanner(message);
   document.getElementById("head-title").textContent = t("head.not_found_title");
   for (const section of document.querySelectorAll("main section, main .grid2")) section.classList.add("hidden");
-  document.getElementById("head-sub").innerHTML = `<a href="/">${esc(t("head.back_to_fleet"))}</a>`;
+  setHtml(document.getElementById("head-sub"), html`<a href="/">${t("head.back_to_fleet")}</a>`);
 }
 
 async function main() {

@@ -1,7 +1,7 @@
 // Maintenance jobs on the head and axis pages: make one from an alert (one click), plan one,
 // list the open ones, reschedule, cancel, and complete one with the adjustment made.
 import { api, apiKey, describeError, enc, features } from "./api.js";
-import { angleUnit, esc, fmtDate, fmtMm } from "./format.js";
+import { angleUnit, fmtDate, fmtMm, html, insertHtml, setHtml } from "./format.js";
 import { t } from "./i18n.js";
 import { askForKey } from "./shell.js";
 
@@ -26,13 +26,13 @@ export function plannedFromAlert(alert, axis) {
   return new Date(ms).toISOString();
 }
 
-/** The "make a job" button for an open alert (HTML); empty without the jobs API. */
+/** The "make a job" button for an open alert (``html``); empty without the jobs API. */
 export function jobActions(alert) {
   if (!available || alert.status === "resolved") return "";
   const job = openJobByAlert.get(alert.id);
-  if (job) return `<span class="span" data-job-for="${alert.id}">${esc(t("jobs.answered_by", { when: fmtDate(job.planned_for) }))}</span>`;
-  return `<button type="button" class="secondary" data-make-job="${alert.id}" data-axis="${esc(alert.axis)}"
-    aria-label="${esc(t("jobs.make_for", { rule: t(`rule.${alert.rule}`) }))}">${esc(t("jobs.make"))}</button>`;
+  if (job) return html`<span class="span" data-job-for="${alert.id}">${t("jobs.answered_by", { when: fmtDate(job.planned_for) })}</span>`;
+  return html`<button type="button" class="secondary" data-make-job="${alert.id}" data-axis="${alert.axis}"
+    aria-label="${t("jobs.make_for", { rule: t(`rule.${alert.rule}`) })}">${t("jobs.make")}</button>`;
 }
 
 /** One click on "make a job" in ``list``: POST the job for the alert's axis, then ``onChange``. */
@@ -58,7 +58,7 @@ export function bindMakeJob(list, { serial, alertById, axisByName, onChange }) {
       onChange?.();
     } catch (error) {
       button.disabled = false;
-      button.insertAdjacentHTML("afterend", `<span class="form-msg error" role="alert">${esc(describeError(error))}</span>`);
+      insertHtml(button, "afterend", html`<span class="form-msg error" role="alert">${describeError(error)}</span>`);
     }
   });
 }
@@ -94,26 +94,26 @@ export function renderJobs(container, items, { withAxis = false, unitFor, onChan
   openJobByAlert.clear();
   for (const j of items) if (j.alert_id && j.status === "open") openJobByAlert.set(j.alert_id, j);
   const feed = serial
-    ? `<p class="sub"><a href="/api/v1/jobs.ics?serial=${enc(serial)}" data-testid="jobs-ics">${esc(t("jobs.ics"))}</a></p>` : "";
+    ? html`<p class="sub"><a href="/api/v1/jobs.ics?serial=${enc(serial)}" data-testid="jobs-ics">${t("jobs.ics")}</a></p>` : "";
   if (!items.length) {
-    container.innerHTML = `<p class="muted">${esc(t("jobs.none"))}</p>${feed}`;
+    setHtml(container, html`<p class="muted">${t("jobs.none")}</p>${feed}`);
     return;
   }
-  container.innerHTML = `${feed}<ul class="jobs">${items.map((j) => `
-    <li data-job-id="${j.id}" data-status="${esc(j.status)}" data-late="${j.late ? "1" : "0"}">
-      <div class="job-head"><b>${withAxis ? `${esc(t("head.axis", { axis: j.axis }))} · ` : ""}${esc(t("jobs.planned_for", { when: fmtDate(j.planned_for) }))}</b>
-        ${j.late ? `<span class="chip sev-critical" title="${esc(t("jobs.late.title"))}">${esc(t("jobs.late"))}</span>` : ""}
-        <span class="span">${esc([j.assignee, j.note].filter(Boolean).join(" · "))}</span></div>
-      <div class="span">${esc(recommendationText(j.recommendation))}</div>
+  setHtml(container, html`${feed}<ul class="jobs">${items.map((j) => html`
+    <li data-job-id="${j.id}" data-status="${j.status}" data-late="${j.late ? "1" : "0"}">
+      <div class="job-head"><b>${withAxis ? `${t("head.axis", { axis: j.axis })} · ` : ""}${t("jobs.planned_for", { when: fmtDate(j.planned_for) })}</b>
+        ${j.late ? html`<span class="chip sev-critical" title="${t("jobs.late.title")}">${t("jobs.late")}</span>` : ""}
+        <span class="span">${[j.assignee, j.note].filter(Boolean).join(" · ")}</span></div>
+      <div class="span">${recommendationText(j.recommendation)}</div>
       <div class="job-actions">
-        <label class="nowrap">${esc(t("jobs.move_to"))} <input type="date" data-move="${j.id}" value="${localDate(j.planned_for)}"></label>
-        <button type="button" class="secondary" data-reschedule="${j.id}">${esc(t("jobs.reschedule"))}</button>
-        <button type="button" class="secondary" data-cancel="${j.id}">${esc(t("jobs.cancel"))}</button>
-        <button type="button" class="primary" data-complete="${j.id}">${esc(t("jobs.complete"))}</button>
+        <label class="nowrap">${t("jobs.move_to")} <input type="date" data-move="${j.id}" value="${localDate(j.planned_for)}"></label>
+        <button type="button" class="secondary" data-reschedule="${j.id}">${t("jobs.reschedule")}</button>
+        <button type="button" class="secondary" data-cancel="${j.id}">${t("jobs.cancel")}</button>
+        <button type="button" class="primary" data-complete="${j.id}">${t("jobs.complete")}</button>
       </div>
       <form class="stack hidden" data-complete-form="${j.id}" novalidate></form>
       <div class="form-msg" data-job-msg="${j.id}" role="status" aria-live="polite"></div>
-    </li>`).join("")}</ul>`;
+    </li>`)}</ul>`);
   const byId = new Map(items.map((j) => [String(j.id), j]));
   const msg = (id, text, kind) => {
     const el = container.querySelector(`[data-job-msg="${id}"]`);
@@ -150,20 +150,20 @@ export function renderJobs(container, items, { withAxis = false, unitFor, onChan
       const U = unitFor ? unitFor(job.axis) : angleUnit(null);
       const change = shimChange(job.recommendation);
       const before = job.recommendation ? U.value(job.recommendation.backlash_deg) : null;
-      form.innerHTML = `
-        <div class="field"><label for="jc-at-${job.id}">${esc(t("adj.at"))}</label>
+      setHtml(form, html`
+        <div class="field"><label for="jc-at-${job.id}">${t("adj.at")}</label>
           <input id="jc-at-${job.id}" name="at" type="datetime-local" value="${localNow()}" required></div>
-        <div class="field"><label for="jc-shim-${job.id}">${esc(t("adj.shim"))}</label>
+        <div class="field"><label for="jc-shim-${job.id}">${t("adj.shim")}</label>
           <input id="jc-shim-${job.id}" name="shim" type="number" step="0.001" value="${change === null ? "" : change.toFixed(3)}" required></div>
-        <div class="field"><label for="jc-before-${job.id}">${esc(t("adj.before", { unit: U.name }))}</label>
+        <div class="field"><label for="jc-before-${job.id}">${t("adj.before", { unit: U.name })}</label>
           <input id="jc-before-${job.id}" name="before" type="number" step="any" min="0" value="${before ?? ""}"></div>
-        <div class="field"><label for="jc-after-${job.id}">${esc(t("adj.after", { unit: U.name }))}</label>
+        <div class="field"><label for="jc-after-${job.id}">${t("adj.after", { unit: U.name })}</label>
           <input id="jc-after-${job.id}" name="after" type="number" step="any" min="0"></div>
-        <div class="field"><label for="jc-tech-${job.id}">${esc(t("adj.tech"))}</label>
-          <input id="jc-tech-${job.id}" name="tech" type="text" maxlength="200" value="${esc(job.assignee || "")}"></div>
-        <div class="field full"><label for="jc-note-${job.id}">${esc(t("adj.note"))}</label>
+        <div class="field"><label for="jc-tech-${job.id}">${t("adj.tech")}</label>
+          <input id="jc-tech-${job.id}" name="tech" type="text" maxlength="200" value="${job.assignee || ""}"></div>
+        <div class="field full"><label for="jc-note-${job.id}">${t("adj.note")}</label>
           <textarea id="jc-note-${job.id}" name="note" rows="2" maxlength="4000"></textarea></div>
-        <div class="full"><button type="submit" class="primary">${esc(t("jobs.complete_submit"))}</button></div>`;
+        <div class="full"><button type="submit" class="primary">${t("jobs.complete_submit")}</button></div>`);
       form.classList.remove("hidden");
       form.onsubmit = (event) => {
         event.preventDefault();

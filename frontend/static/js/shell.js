@@ -1,6 +1,6 @@
 // The page frame: breadcrumbs, unit switch, sign-in dialog, alert badge and the live alert stream.
 import { api, apiKey, authHeaders, features, onUnauthorised, setApiKey } from "./api.js";
-import { UNITS, esc, setUnit, unit } from "./format.js";
+import { UNITS, html, setHtml, setUnit, unit } from "./format.js";
 import { LANGUAGES, lang, setLang, t, translatePage } from "./i18n.js";
 
 const alertListeners = [];
@@ -32,39 +32,38 @@ function headerHtml(crumbs) {
   const items = crumbs
     .map((c, i) =>
       i === crumbs.length - 1
-        ? `<li><span aria-current="page">${esc(c.label)}</span></li>`
-        : `<li><a href="${esc(c.href)}">${esc(c.label)}</a></li>`,
-    )
-    .join("");
-  return `
+        ? html`<li><span aria-current="page">${c.label}</span></li>`
+        : html`<li><a href="${c.href}">${c.label}</a></li>`,
+    );
+  return html`
     <a class="brand" href="/">SHIMCAST</a>
-    <nav aria-label="${esc(t("shell.breadcrumb"))}"><ol>${items}</ol></nav>
+    <nav aria-label="${t("shell.breadcrumb")}"><ol>${items}</ol></nav>
     <div class="tools">
       <a class="badge-link alert-badge hidden" id="alert-badge" href="/?alerts=1"
-         aria-live="polite" title="${esc(t("shell.alerts.title"))}">
-        ${esc(t("shell.alerts"))} <span class="count" data-testid="alert-badge-count">0</span>
+         aria-live="polite" title="${t("shell.alerts.title")}">
+        ${t("shell.alerts")} <span class="count" data-testid="alert-badge-count">0</span>
       </a>
-      <div class="unit-switch" role="group" aria-label="${esc(t("shell.unit"))}">
-        ${UNITS.map((u) => `<button type="button" data-unit="${u}" title="${esc(t(`unit.${u}.title`))}">${esc(t(`unit.${u}.button`))}</button>`).join("")}
+      <div class="unit-switch" role="group" aria-label="${t("shell.unit")}">
+        ${UNITS.map((u) => html`<button type="button" data-unit="${u}" title="${t(`unit.${u}.title`)}">${t(`unit.${u}.button`)}</button>`)}
       </div>
-      <label class="lang-switch"><span class="visually-hidden">${esc(t("shell.language"))}</span>
+      <label class="lang-switch"><span class="visually-hidden">${t("shell.language")}</span>
         <select id="lang-select">${Object.entries(LANGUAGES).map(([code, name]) =>
-          `<option value="${code}"${code === lang() ? " selected" : ""}>${esc(name)}</option>`).join("")}</select></label>
+          html`<option value="${code}"${code === lang() ? html` selected` : ""}>${name}</option>`)}</select></label>
       <button type="button" id="signin-button"></button>
     </div>`;
 }
 
 function dialogHtml() {
-  return `
+  return html`
   <form method="dialog" id="signin-form">
-    <h2 id="signin-title">${esc(t("signin.title"))}</h2>
-    <p class="sub" id="signin-why">${esc(t("signin.why"))}</p>
-    <label for="signin-key">${esc(t("signin.key"))}</label>
+    <h2 id="signin-title">${t("signin.title")}</h2>
+    <p class="sub" id="signin-why">${t("signin.why")}</p>
+    <label for="signin-key">${t("signin.key")}</label>
     <input id="signin-key" type="password" autocomplete="off" spellcheck="false"
            placeholder="sck_…" required>
     <div class="actions">
-      <button type="button" class="secondary" id="signin-cancel">${esc(t("common.cancel"))}</button>
-      <button type="submit" class="primary">${esc(t("signin.use"))}</button>
+      <button type="button" class="secondary" id="signin-cancel">${t("common.cancel")}</button>
+      <button type="submit" class="primary">${t("signin.use")}</button>
     </div>
   </form>`;
 }
@@ -179,11 +178,11 @@ export async function initShell({ crumbs }) {
   translatePage();
   document.querySelector(".skip")?.replaceChildren(t("shell.skip"));
   const header = document.querySelector("header.top");
-  header.innerHTML = headerHtml(crumbs);
+  setHtml(header, headerHtml(crumbs));
   document.getElementById("lang-select").addEventListener("change", (e) => setLang(e.target.value));
   dialog = document.createElement("dialog");
   dialog.setAttribute("aria-labelledby", "signin-title");
-  dialog.innerHTML = dialogHtml();
+  setHtml(dialog, dialogHtml());
   document.body.append(dialog);
   dialog.querySelector("#signin-cancel").addEventListener("click", () => dialog.close());
   dialog.querySelector("#signin-form").addEventListener("submit", () => {

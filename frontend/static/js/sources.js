@@ -1,7 +1,7 @@
 // The axis page's machine-connection panel: the sources that feed this axis (MTConnect agents,
 // OPC UA servers), their state and counters, and the gaps they could not deliver.
 import { api, describeError, enc } from "./api.js";
-import { esc, fmtDateTime } from "./format.js";
+import { fmtDateTime, html, setHtml } from "./format.js";
 import { t } from "./i18n.js";
 
 function gapText(gap) {
@@ -17,16 +17,16 @@ function gapText(gap) {
 
 function sourceHtml(source, gaps) {
   const s = source.status;
-  const error = s.last_error ? `<p class="muted">${esc(t("sources.last_error"))}: ${esc(s.last_error)}</p>` : "";
+  const error = s.last_error ? html`<p class="muted">${t("sources.last_error")}: ${s.last_error}</p>` : "";
   const gapItems = gaps.items.map((g) =>
-    `<li><time datetime="${esc(g.detected_at)}">${esc(fmtDateTime(g.detected_at))}</time> — ${esc(gapText(g))}</li>`).join("");
-  return `<article class="source" data-source="${source.id}">
-    <p><strong>${esc(source.kind === "opcua" ? "OPC UA" : "MTConnect")}</strong> ${esc(source.url)}
-      <span class="chip" data-state="${esc(s.state)}">${esc(t(`sources.state.${s.state}`))}</span></p>
-    <p>${esc(t("sources.counts", { samples: s.samples, gaps: s.gaps, restarts: s.restarts }))}
-      ${s.last_seen_at ? ` · ${esc(t("sources.last_seen"))} ${esc(fmtDateTime(s.last_seen_at))}` : ""}</p>
+    html`<li><time datetime="${g.detected_at}">${fmtDateTime(g.detected_at)}</time> — ${gapText(g)}</li>`);
+  return html`<article class="source" data-source="${source.id}">
+    <p><strong>${source.kind === "opcua" ? "OPC UA" : "MTConnect"}</strong> ${source.url}
+      <span class="chip" data-state="${s.state}">${t(`sources.state.${s.state}`)}</span></p>
+    <p>${t("sources.counts", { samples: s.samples, gaps: s.gaps, restarts: s.restarts })}
+      ${s.last_seen_at ? ` · ${t("sources.last_seen")} ${fmtDateTime(s.last_seen_at)}` : ""}</p>
     ${error}
-    ${gapItems ? `<ul class="gaps">${gapItems}</ul>` : ""}
+    ${gapItems.length ? html`<ul class="gaps">${gapItems}</ul>` : ""}
   </article>`;
 }
 
@@ -39,7 +39,7 @@ export async function refreshSources(section, serial, axis) {
     if (!mine.length) return;
     const gaps = await Promise.all(
       mine.map((source) => api(`/api/v1/sources/${source.id}/gaps?limit=5`)));
-    body.innerHTML = mine.map((source, i) => sourceHtml(source, gaps[i])).join("");
+    setHtml(body, html`${mine.map((source, i) => sourceHtml(source, gaps[i]))}`);
     section.classList.remove("hidden");
   } catch (error) {
     if (error.status === 401 || error.status === 403) return; // a reader without the key

@@ -502,3 +502,31 @@ def test_markup_in_a_serial_site_note_or_job_is_text(tab, server):
     assert tab.page.evaluate("window.__xss === undefined")
     assert tab.page.locator("img[src=x]").count() == 0
     assert tab.errors == [] or all("404" in e for e in tab.errors), tab.errors
+
+
+FIRST_READS = {
+    "fleet": ["/api/v1/heads?limit=5000&offset=0"],
+    "head": ["/api/v1/heads/DSH-0001"],
+    "axis": [
+        "/api/v1/heads/DSH-0001/axes/A",
+        "/api/v1/heads/DSH-0001/axes/A/history",
+        "/api/v1/heads/DSH-0001/axes/A/shim",
+        "/api/v1/heads/DSH-0001/axes/A/positioning?limit=20",
+    ],
+}
+
+
+@pytest.mark.parametrize("name", list(PAGES))
+def test_every_prefetched_read_is_used(tab, name):
+    # prefetch.js starts the first reads; the page asks for the same paths (one definition,
+    # window.shimcastPages), so api.js takes each response over instead of fetching again.
+    tab.open(PAGES[name])
+    assert tab.page.evaluate("Object.keys(window.shimcastPrefetch)") == []
+    started = tab.page.evaluate(
+        "performance.getEntriesByType('resource').map(e => new URL(e.name))"
+        ".map(u => u.pathname + u.search)"
+    )
+    for path in FIRST_READS[name]:
+        # The head page reads its head once more when it draws (refreshAll).
+        assert started.count(path) == (2 if name == "head" else 1), (path, started)
+    assert tab.errors == []

@@ -1,7 +1,10 @@
 // REST client: JSON in and out, Bearer key from sessionStorage, 401 asks for a key.
 import { t } from "./i18n.js";
 
-const KEY_STORAGE = "shimcast.apiKey";
+// Defined once in prefetch.js (a classic script every page runs first): the key's storage name,
+// the page's serial and axis, and the paths of the reads it starts early.
+export const shared = window.shimcastPages;
+const KEY_STORAGE = shared.keyStorage;
 
 export class ApiError extends Error {
   constructor(status, detail) {

@@ -1,6 +1,6 @@
 // Axis page: main trend with forecast (range presets, comparison overlays), friction, shim
 // card, alerts, jobs, positioning, and the adjustment and CSV upload forms.
-import { ApiError, api, apiKey, describeError, enc, features } from "./api.js";
+import { ApiError, api, apiKey, describeError, enc, features, shared } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
 import { refreshSources } from "./sources.js";
 import { parseReadingsCsv, serverRowErrors } from "./csv.js";
@@ -14,10 +14,9 @@ import { bindMakeJob, bindPlanForm, jobActions, jobsAvailable, loadJobs, renderJ
 import { PLOT_CONFIG, afterPaint, bandXY, dateRange, layout, plotlyReady } from "./plot.js";
 import { askForKey, initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
-const parts = location.pathname.split("/");
-const serial = decodeURIComponent(parts[2] || "");
-const axisName = decodeURIComponent(parts[4] || "");
-const base = `/api/v1/heads/${enc(serial)}/axes/${enc(axisName)}`;
+const { serial, axis: axisName } = shared;
+const base = shared.axisPath(serial, axisName);
+const reads = shared.axisReads(base);
 
 export const METHOD_STYLE = {
   laser_interferometer: { symbol: "circle", color: "#1f5f8b" },
@@ -244,7 +243,7 @@ async function loadCompareOptions() {
   const options = [];
   try {
     const page = await api("/api/v1/heads?limit=200");
-    const own = page.items.find((h) => h.serial === serial) || await api(`/api/v1/heads/${enc(serial)}`);
+    const own = page.items.find((h) => h.serial === serial) || await api(shared.headPath(serial));
     for (const a of own.axes.filter((x) => x.name !== axisName)) {
       options.push([`${serial}/${a.name}`, t("compare.same_head", { axis: a.name })]);
     }
@@ -654,7 +653,7 @@ function bindCsvForm() {
 
 async function reloadEstimates() {
   const [axis, history, shim] = await Promise.all([
-    api(base), api(`${base}/history`), api(`${base}/shim`).catch(() => null),
+    api(reads.axis), api(reads.history), api(reads.shim).catch(() => null),
   ]);
   Object.assign(state, { axis, history, shim });
   renderHeader();
@@ -688,8 +687,8 @@ function showNotFound(message) {
 async function main() {
   document.title = `${serial} ${axisName} · Shimcast`;
   const loads = Promise.all([
-    api(base), api(`${base}/history`), api(`${base}/shim`).catch(() => null),
-    api(`${base}/positioning?limit=20`).catch(() => null),
+    api(reads.axis), api(reads.history), api(reads.shim).catch(() => null),
+    api(reads.positioning).catch(() => null),
   ]);
   loads.catch(() => {}); // awaited below; a 404 is handled there
   const shell = initShell({ crumbs: [{ label: t("fleet.title"), href: "/" },

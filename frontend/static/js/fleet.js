@@ -1,5 +1,5 @@
 // Fleet page: every head's A and C axes, filters, sort, and the next 12 months' due dates.
-import { api, describeError, features } from "./api.js";
+import { api, describeError, features, shared } from "./api.js";
 import {
   DAY_MS, STATUS_COLOR, STATUS_RANK, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
   fmtDate, fmtRelative, fmtShort, growthHtml, html, num, setHtml, staleChipHtml,
@@ -9,7 +9,6 @@ import { t } from "./i18n.js";
 import { PLOT_CONFIG, layout, plotlyReady } from "./plot.js";
 import { initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
-const PAGE_SIZE = 5000;
 const HORIZON_DAYS = 365;
 const CHART_ROWS = 40;
 
@@ -58,8 +57,8 @@ function renderDownloads() {
 
 async function loadHeads() {
   const heads = [];
-  for (let offset = 0; ; offset += PAGE_SIZE) {
-    const page = await api(`/api/v1/heads?limit=${PAGE_SIZE}&offset=${offset}`);
+  for (let offset = 0; ; offset += shared.headsPageSize) {
+    const page = await api(shared.headsPath(offset));
     heads.push(...page.items);
     if (heads.length >= page.total || page.items.length === 0) break;
   }

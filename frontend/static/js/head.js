@@ -1,6 +1,6 @@
 // Head page: both axes side by side with small trends, drive data (editable with a maintain
 // key), alerts and adjustments.
-import { api, apiKey, describeError, enc, features } from "./api.js";
+import { api, apiKey, describeError, enc, features, shared } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
 import {
   angleUnit, backlashHtml, chipHtml, dueHtml, fmtDate, fmtDateTime, fmtMm, fmtRelative,
@@ -12,7 +12,7 @@ import { bindMakeJob, jobActions, jobsAvailable, loadJobs, renderJobs } from "./
 import { PLOT_CONFIG, afterPaint, bandXY, layout, plotlyReady } from "./plot.js";
 import { askForKey, initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
-const serial = decodeURIComponent(location.pathname.split("/")[2] || "");
+const { serial } = shared;
 const state = {
   head: null, axes: {}, histories: {}, alerts: [], alertsAvailable: false, jobsAvailable: false, editing: null,
 };
@@ -247,7 +247,7 @@ async function refreshJobs() {
 }
 
 async function refreshAll() {
-  const head = await api(`/api/v1/heads/${enc(serial)}`);
+  const head = await api(shared.headPath(serial));
   state.head = head;
   const axes = await Promise.all(head.axes.map((a) => api(`/api/v1/heads/${enc(serial)}/axes/${enc(a.name)}`)));
   state.axes = Object.fromEntries(axes.map((a) => [a.name, a]));
@@ -286,7 +286,7 @@ function showNotFound(message) {
 
 async function main() {
   document.title = `${serial} · Shimcast`;
-  const headPromise = api(`/api/v1/heads/${enc(serial)}`);
+  const headPromise = api(shared.headPath(serial));
   headPromise.catch(() => {}); // awaited below; a 404 is handled there
   const shell = initShell({ crumbs: [{ label: t("fleet.title"), href: "/" }, { label: serial }] });
   document.getElementById("drive-form").addEventListener("submit", submitDrive);

@@ -158,16 +158,18 @@ def connect(
 
     from shimcast.connectors.runner import ConnectorRuntime
     from shimcast.database import make_engine, make_sessionmaker
+    from shimcast.observability.metrics import install_commit_counts
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     settings = get_settings()
     migrate()
     engine = make_engine(settings.database_url)
+    maker = make_sessionmaker(engine)
+    # Its readings count in the metrics a server sums from PROMETHEUS_MULTIPROC_DIR.
+    install_commit_counts(maker)
 
     async def run() -> None:
-        runtime = ConnectorRuntime(
-            make_sessionmaker(engine), settings, set(source) if source else None
-        )
+        runtime = ConnectorRuntime(maker, settings, set(source) if source else None)
         runtime.start()
         try:
             await asyncio.Event().wait()

@@ -14,6 +14,7 @@ from shimcast.alerts import outbox
 from shimcast.alerts.fanout import Listener
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.router import router as alerts_router
+from shimcast.audit import service as audit
 from shimcast.audit.router import router as audit_router
 from shimcast.auth.dependencies import bearer
 from shimcast.calc.router import router as calc_router
@@ -26,7 +27,11 @@ from shimcast.guard import RequestGuard
 from shimcast.idempotency.middleware import IdempotencyMiddleware
 from shimcast.jobs.router import router as jobs_router
 from shimcast.measurements.router import router as measurements_router
-from shimcast.observability.metrics import instrument_pool, mark_process_dead
+from shimcast.observability.metrics import (
+    install_commit_counts,
+    instrument_pool,
+    mark_process_dead,
+)
 from shimcast.observability.requests import RequestContextMiddleware
 from shimcast.observability.router import router as metrics_router
 from shimcast.periodic import Periodic
@@ -71,6 +76,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.engine = engine
     app.state.sessionmaker = make_sessionmaker(engine)
+    # The session listeners live on the app's own sessionmaker, never on the Session class, so
+    # two apps in one process (tests) or a CLI's sessions don't fire each other's.
+    audit.install(app.state.sessionmaker)  # a write request's commit writes its audit entry
+    install_commit_counts(app.state.sessionmaker)  # ingest counters move only on commit
     # The app's sessions carry the hub: committed alert events reach SSE and wake the workers.
     outbox.install(app.state.sessionmaker, hub)
     app.state.alerts_hub = hub

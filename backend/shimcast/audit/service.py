@@ -8,17 +8,21 @@ transaction, so a write is audited if and only if it was committed.
 from datetime import datetime
 
 from sqlalchemy import event, func, insert, select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, sessionmaker
 
 from shimcast.audit.models import AuditEntry
 from shimcast.database import AUDIT_INFO, utcnow
 
 
-@event.listens_for(Session, "before_commit")
 def _audit_committed_write(session: Session) -> None:
     entry = session.info.pop(AUDIT_INFO, None)
     if entry is not None:
         session.execute(insert(AuditEntry).values(**entry, at=utcnow()))
+
+
+def install(maker: sessionmaker[Session]) -> None:
+    """Sessions of ``maker`` (the app's) write their request's audit entry at their first commit."""
+    event.listen(maker, "before_commit", _audit_committed_write)
 
 
 def record(session: Session, key_name: str, scope: str, action: str, target: str) -> None:

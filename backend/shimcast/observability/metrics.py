@@ -78,15 +78,19 @@ def count_on_commit(session: Session, counter: Counter, n: int) -> None:
         counts[counter] = counts.get(counter, 0) + n
 
 
-@event.listens_for(Session, "after_commit")
 def _count_committed(session: Session) -> None:
     for counter, n in session.info.pop(COUNTS_KEY, {}).items():
         counter.inc(n)
 
 
-@event.listens_for(Session, "after_rollback")
 def _forget_rolled_back(session: Session) -> None:
     session.info.pop(COUNTS_KEY, None)
+
+
+def install_commit_counts(maker: sessionmaker[Session]) -> None:
+    """Sessions of ``maker`` apply their ``count_on_commit`` counts when they commit."""
+    event.listen(maker, "after_commit", _count_committed)
+    event.listen(maker, "after_rollback", _forget_rolled_back)
 
 
 def record_attempt(ok: bool, dead: bool = False) -> None:

@@ -1,8 +1,9 @@
-"""Service settings, read from the environment (prefix ``SHIMCAST_``)."""
+"""Service settings, read from the environment (prefix ``SHIMCAST_``), and ``SettingsDep``."""
 
 from functools import lru_cache
 from typing import Annotated, Literal
 
+from fastapi import Depends, Request
 from pydantic import Field, IPvAnyNetwork, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
@@ -156,3 +157,12 @@ class Settings(BaseSettings):
 @lru_cache
 def get_settings() -> Settings:
     return Settings()
+
+
+def app_settings(request: Request) -> Settings:
+    """The settings of the app answering ``request`` (``create_app``'s, not the environment's)."""
+    return request.app.state.settings
+
+
+SettingsDep = Annotated[Settings, Depends(app_settings)]
+"""The app's settings: every router and dependency takes them from here."""

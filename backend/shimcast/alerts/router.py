@@ -30,6 +30,7 @@ from shimcast.alerts.schemas import (
 from shimcast.alerts.targets import TargetRefused, check_target
 from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
+from shimcast.config import SettingsDep
 from shimcast.database import SessionDep
 from shimcast.errors import ERROR_DESCRIPTIONS, ErrorOut, Unprocessable, problem
 from shimcast.fleet.dependencies import AxisQuery
@@ -126,14 +127,14 @@ def ack_alert(
 
 @router.post("/webhooks", status_code=201)
 def post_webhook(
-    request: Request,
     body: WebhookIn,
     session: SessionDep,
+    settings: SettingsDep,
     key: Annotated[ApiKey, Depends(require_scope("admin"))],
 ) -> WebhookCreated:
     url = str(body.url)
     try:
-        check_target(url, request.app.state.settings.webhook_allowed_networks)
+        check_target(url, settings.webhook_allowed_networks)
     except TargetRefused as refused:
         raise Unprocessable([problem(["body", "url"], f"webhook target {refused}")]) from None
     subscription = service.create_subscription(
@@ -192,7 +193,9 @@ def _last_event_id(request: Request) -> int | None:
     },
 )
 async def events(
-    request: Request, credentials: Annotated[HTTPAuthorizationCredentials | None, READ_CREDENTIALS]
+    request: Request,
+    settings: SettingsDep,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, READ_CREDENTIALS],
 ):
     """Server-Sent Events: ``event: alert``, ``id`` the event id, data ``{"type", "alert"}``; a
     ping every 15 s. With ``Last-Event-ID`` the events after that id come first (up to 1000)."""
@@ -230,6 +233,6 @@ async def events(
 
     return EventSourceResponse(
         stream(),
-        ping=request.app.state.settings.events_ping_s,
+        ping=settings.events_ping_s,
         headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
     )

@@ -16,6 +16,7 @@ from sqlalchemy.orm import Session
 
 from shimcast.auth.models import ApiKey
 from shimcast.auth.service import check_key
+from shimcast.config import app_settings
 from shimcast.database import SessionDep
 
 bearer = HTTPBearer(
@@ -35,7 +36,7 @@ def authorise(request: Request, raw_key: str | None, scope: str, session: Sessio
     """The key (from the header or, for calendar feeds, a query) if it grants ``scope``; None
     for public read. Raises ``Unauthorized`` (401) or ``Forbidden`` (403)."""
     header = f"Bearer {raw_key}" if raw_key else request.headers.get("authorization")
-    return check_key(session, header, scope, request.app.state.settings.public_read)
+    return check_key(session, header, scope, app_settings(request).public_read)
 
 
 def _checked(

@@ -2,11 +2,11 @@
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Query, Request
+from fastapi import APIRouter, Depends, Query
 
 from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
-from shimcast.config import Settings
+from shimcast.config import SettingsDep
 from shimcast.database import SessionDep
 from shimcast.fleet import service
 from shimcast.fleet.dependencies import AxisDep, SerialPath
@@ -23,13 +23,6 @@ from shimcast.schemas import Offset, Page
 router = APIRouter(prefix="/api/v1/heads", tags=["fleet"])
 
 Limit = Annotated[int, Query(ge=1, le=5000)]
-
-
-def app_settings(request: Request) -> Settings:
-    return request.app.state.settings
-
-
-SettingsDep = Annotated[Settings, Depends(app_settings)]
 
 
 @router.post("", status_code=201, dependencies=[Depends(require_scope("admin"))])

@@ -8,6 +8,7 @@ from fastapi.responses import Response
 
 from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
+from shimcast.config import SettingsDep
 from shimcast.database import SessionDep, utcnow
 from shimcast.fleet.dependencies import AxisDep, AxisQuery
 from shimcast.jobs import service
@@ -66,6 +67,7 @@ def get_jobs(
 def get_jobs_calendar(
     request: Request,
     session: SessionDep,
+    settings: SettingsDep,
     site: str | None = None,
     serial: str | None = None,
     key: Annotated[
@@ -84,7 +86,6 @@ def get_jobs_calendar(
     _, jobs = service.list_jobs(
         session, status_filter="open", site=site, serial=serial, axis=None, limit=10_000, offset=0
     )
-    settings = request.app.state.settings
     body = jobs_calendar(
         jobs, settings.public_base_url, timedelta(minutes=settings.job_duration_min), utcnow()
     )

@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session
 
 from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
+from shimcast.config import SettingsDep
 from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
 from shimcast.database import SessionDep
 from shimcast.errors import Unprocessable, problem
@@ -95,12 +96,12 @@ def _ingest_current(session: Session, axis, raw: bytes, settings) -> int:
     },
 )
 @body_limit(current_body_limit)
-async def post_current(axis: AxisDep, request: Request, session: SessionDep) -> CurrentAccepted:
+async def post_current(
+    axis: AxisDep, request: Request, session: SessionDep, settings: SettingsDep
+) -> CurrentAccepted:
     """Columnar motor-current samples; parsed and written on the bulk path (see ``bulk``)."""
     raw = await request.body()
-    accepted = await run_in_threadpool(
-        _ingest_current, session, axis, raw, request.app.state.settings
-    )
+    accepted = await run_in_threadpool(_ingest_current, session, axis, raw, settings)
     return CurrentAccepted(accepted=accepted)
 
 

@@ -4,7 +4,7 @@ from functools import lru_cache
 from typing import Annotated, Literal
 
 from fastapi import Depends, Request
-from pydantic import Field, IPvAnyNetwork, field_validator
+from pydantic import Field, IPvAnyNetwork, SecretStr, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
 
 
@@ -131,6 +131,31 @@ class Settings(BaseSettings):
         default=86_400.0, description="A delivery still failing this long after its event is dead."
     )
     events_ping_s: float = Field(default=15.0, description="SSE keep-alive comment interval.")
+    # --- alerts: e-mail over SMTP (targets of kind "email") -------------------------------------
+    smtp_host: str | None = Field(
+        default=None, description="SMTP server for e-mail targets (None: e-mail targets refused)."
+    )
+    smtp_port: int = Field(default=587, ge=1, le=65535, description="587 with STARTTLS, or 25.")
+    smtp_starttls: bool = Field(
+        default=True, description="Upgrade the connection with STARTTLS before logging in."
+    )
+    smtp_from: str | None = Field(
+        default=None, max_length=320, description="From address of alert e-mails."
+    )
+    smtp_user: str | None = Field(default=None, description="Login (optional).")
+    smtp_password: SecretStr | None = Field(default=None, description="Password (optional).")
+    smtp_timeout_s: float = Field(default=10.0, gt=0, description="Per SMTP conversation.")
+    smtp_tls_ca_file: str | None = Field(
+        default=None,
+        description="CA bundle that verifies the SMTP server's certificate (None: the system's); "
+        "for a plant's own CA.",
+    )
+
+    @property
+    def smtp_ready(self) -> bool:
+        """E-mail targets can be served: a server and a From address are set."""
+        return bool(self.smtp_host and self.smtp_from)
+
     # --- machine connectors (docs/connectors.md) ----------------------------------------------
     sources_enabled: bool = Field(
         default=True, description="Run the sources' connectors inside `shimcast serve`."

@@ -11,6 +11,20 @@ import uvicorn
 
 LIMIT_DEG = 0.005  # the default drive's backlash limit
 
+FAST = {
+    "public_read": False,
+    "alerts_refresh_enabled": False,
+    "alerts_worker_poll_s": 0.1,
+    "webhook_retry_base_s": 0.2,
+    "webhook_retry_factor": 2.0,
+    "webhook_retry_max_delay_s": 1.0,
+    "webhook_timeout_s": 2.0,
+    # The receivers of these tests listen on loopback, which webhook targets may not be unless
+    # an operator allows it; this is the documented setting for it.
+    "webhook_allowed_networks": ["127.0.0.0/8"],
+}
+"""Settings of the delivery tests: retries in fractions of a second, no refresh timer."""
+
 
 def free_port() -> int:
     with socket.socket() as probe:
@@ -175,3 +189,15 @@ def by_rule(items: list[dict]) -> dict[str, list[dict]]:
     for item in items:
         out.setdefault(item["rule"], []).append(item)
     return out
+
+
+def subscribe(client, auth, url, **extra) -> dict:
+    response = client.post("/api/v1/webhooks", json={"url": url, **extra}, headers=auth["admin"])
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+def deliveries(client, auth, webhook_id) -> list[dict]:
+    response = client.get(f"/api/v1/webhooks/{webhook_id}/deliveries", headers=auth["admin"])
+    assert response.status_code == 200, response.text
+    return response.json()["items"]

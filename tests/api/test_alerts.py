@@ -7,6 +7,7 @@ from datetime import UTC, datetime, timedelta
 import httpx
 import pytest
 from alerts_helpers import (
+    FAST,
     LIMIT_DEG,
     Receiver,
     ServerThread,
@@ -14,10 +15,12 @@ from alerts_helpers import (
     alerts,
     by_rule,
     current_days,
+    deliveries,
     exceed_limit,
     free_port,
     post_readings,
     readings,
+    subscribe,
     wait_until,
 )
 from fastapi.testclient import TestClient
@@ -30,36 +33,11 @@ from shimcast.auth.service import create_key
 from shimcast.config import Settings
 from shimcast.main import create_app
 
-FAST = {
-    "public_read": False,
-    "alerts_refresh_enabled": False,
-    "alerts_worker_poll_s": 0.1,
-    "webhook_retry_base_s": 0.2,
-    "webhook_retry_factor": 2.0,
-    "webhook_retry_max_delay_s": 1.0,
-    "webhook_timeout_s": 2.0,
-    # The receivers of these tests listen on loopback, which webhook targets may not be unless
-    # an operator allows it; this is the documented setting for it.
-    "webhook_allowed_networks": ["127.0.0.0/8"],
-}
-
 
 @pytest.fixture
 def settings(db_url) -> Settings:
     """Overrides conftest's: retries in fractions of a second, no refresh timer."""
     return Settings(database_url=db_url, **FAST)
-
-
-def subscribe(client, auth, url, **extra) -> dict:
-    response = client.post("/api/v1/webhooks", json={"url": url, **extra}, headers=auth["admin"])
-    assert response.status_code == 201, response.text
-    return response.json()
-
-
-def deliveries(client, auth, webhook_id) -> list[dict]:
-    response = client.get(f"/api/v1/webhooks/{webhook_id}/deliveries", headers=auth["admin"])
-    assert response.status_code == 200, response.text
-    return response.json()["items"]
 
 
 # --- rules and lifecycle -------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""Outbox workers: send due webhook deliveries, signed per Standard Webhooks, with retries.
+"""Outbox workers: send due deliveries — webhooks signed per Standard Webhooks, Slack and Teams
+bodies, e-mail over SMTP (``alerts/channels.py``) — with retries and a log of every attempt.
 
 A worker claims a batch of due rows (``SELECT … FOR UPDATE SKIP LOCKED`` on PostgreSQL, so
 several workers, in one process or many, never claim the same row), moves their
@@ -21,11 +22,11 @@ from datetime import UTC, datetime, timedelta
 
 import anyio
 import httpx
-import orjson
 from sqlalchemy import func, insert, select, update
 from sqlalchemy.orm import Session, sessionmaker
 from standardwebhooks import Webhook
 
+from shimcast.alerts.channels import http_body, send_email
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
 from shimcast.alerts.targets import failure_text, guarded_client
@@ -48,11 +49,18 @@ def retry_delay_s(failed_attempts: int, base_s: float, factor: float, max_delay_
 class Claimed:
     delivery_id: int
     webhook_id: str
+    kind: str
     url: str
     secret: str
-    body: bytes
+    recipients: tuple[str, ...]
+    message: dict
     attempts: int
     created_at: datetime
+
+    @property
+    def body(self) -> bytes:
+        """The POST body of an HTTP kind (the same bytes on every retry)."""
+        return http_body(self.kind, self.message)
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,7 @@ class Outcome:
 
     @property
     def ok(self) -> bool:
+        """A 2xx answer: HTTP, or SMTP's 250 (which may name refused recipients in ``error``)."""
         return self.status_code is not None and 200 <= self.status_code < 300
 
 
@@ -101,8 +110,10 @@ def claim_due(
                 WebhookDelivery.webhook_id,
                 WebhookDelivery.attempts,
                 WebhookDelivery.created_at,
+                WebhookSubscription.kind,
                 WebhookSubscription.url,
                 WebhookSubscription.secret,
+                WebhookSubscription.recipients,
                 AlertEvent.payload,
             )
             .join(WebhookSubscription, WebhookDelivery.subscription_id == WebhookSubscription.id)
@@ -114,9 +125,11 @@ def claim_due(
         Claimed(
             delivery_id=row.id,
             webhook_id=row.webhook_id,
+            kind=row.kind,
             url=row.url,
             secret=row.secret,
-            body=orjson.dumps(row.payload),
+            recipients=tuple(row.recipients or ()),
+            message=row.payload,
             attempts=row.attempts,
             created_at=row.created_at,
         )
@@ -124,28 +137,37 @@ def claim_due(
     ], None
 
 
-def signed_headers(claimed: Claimed, moment: datetime) -> dict[str, str]:
+def signed_headers(claimed: Claimed, moment: datetime, body: bytes) -> dict[str, str]:
     """``webhook-signature`` = v1,base64(HMAC-SHA256(secret, "{id}.{timestamp}.{body}"))."""
     return {
         "content-type": "application/json",
         "user-agent": USER_AGENT,
         "webhook-id": claimed.webhook_id,
         "webhook-timestamp": str(int(moment.timestamp())),
-        "webhook-signature": Webhook(claimed.secret).sign(claimed.webhook_id, moment, claimed.body),
+        "webhook-signature": Webhook(claimed.secret).sign(claimed.webhook_id, moment, body),
     }
 
 
-def send(client: httpx.Client, claimed: Claimed, timeout_s: float) -> Outcome:
+def send(client: httpx.Client, claimed: Claimed, settings: Settings) -> Outcome:
+    """One attempt: an e-mail over SMTP, or a POST of the kind's body."""
     moment = datetime.now(UTC)
     started = time.perf_counter()
+    if claimed.kind == "email":
+        status_code, error = send_email(
+            settings, claimed.message, list(claimed.recipients), claimed.webhook_id
+        )
+        # SMTP's success replies are 2xx too: ``Outcome.ok`` reads them as it reads HTTP's.
+        latency_ms = (time.perf_counter() - started) * 1000.0
+        return Outcome(claimed, moment, status_code, latency_ms, error)
     status_code = None
     error = None
+    body = claimed.body
     try:
         response = client.post(
             claimed.url,
-            content=claimed.body,
-            headers=signed_headers(claimed, moment),
-            timeout=timeout_s,
+            content=body,
+            headers=signed_headers(claimed, moment, body),
+            timeout=settings.webhook_timeout_s,
         )
         status_code = response.status_code
         if not 200 <= status_code < 300:
@@ -167,7 +189,7 @@ def deliver_batch(
     Sync httpx on a thread pool: on this workload it sends about 3x the requests per second
     of httpx's asyncio client (bench/alerts.py).
     """
-    outcomes = list(pool.map(lambda c: send(client, c, settings.webhook_timeout_s), claimed))
+    outcomes = list(pool.map(lambda c: send(client, c, settings), claimed))
     try:
         record(maker, outcomes, settings)
     except Exception:

@@ -25,7 +25,10 @@ from shimcast.database import Base, utcnow
 OPEN_STATUSES = ("firing", "acknowledged")
 SEVERITY_RANK = {"warning": 0, "minor": 1, "major": 2, "critical": 3}
 EVENT_TYPES = ("alert.firing", "alert.acknowledged", "alert.resolved")
-DELIVERY_STATUSES = ("pending", "delivered", "dead")
+DELIVERY_STATUSES = ("pending", "delivered", "dead", "silenced")
+TARGET_KINDS = ("standard", "slack", "teams", "email")
+"""How a subscription is notified: a Standard Webhooks POST, a Slack or Microsoft Teams
+incoming-webhook body, or an e-mail over SMTP (``alerts/channels.py``)."""
 
 
 class Alert(Base):
@@ -75,10 +78,15 @@ class AlertEvent(Base):
 
 
 class WebhookSubscription(Base):
+    """A notification target. ``kind`` says how (``TARGET_KINDS``); an e-mail target has no URL
+    (``url`` is empty) and sends to ``recipients`` through the server's SMTP settings."""
+
     __tablename__ = "webhook_subscriptions"
 
     id: Mapped[int] = mapped_column(primary_key=True)
     url: Mapped[str] = mapped_column(Text)
+    kind: Mapped[str] = mapped_column(String(16), default="standard", server_default="standard")
+    recipients: Mapped[list | None] = mapped_column(JSON, nullable=True)
     # A signing secret: the server must hold it in clear to compute HMACs.
     secret: Mapped[str] = mapped_column(String(100))
     min_severity: Mapped[str] = mapped_column(String(16), default="warning")
@@ -112,6 +120,11 @@ class WebhookDelivery(Base):
     last_status_code: Mapped[int | None] = mapped_column(Integer, nullable=True)
     last_latency_ms: Mapped[float | None] = mapped_column(Float, nullable=True)
     last_error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    # status "silenced": a silence covered the alert, so this delivery was never sent (written
+    # so at emit time, or cancelled while still queued). No foreign key: silences are never
+    # deleted on their own, and a head's deletion takes its alerts' deliveries with it.
+    silence_id: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    silenced_at: Mapped[datetime | None] = mapped_column(nullable=True)
 
 
 class WebhookAttempt(Base):

@@ -26,6 +26,7 @@ from shimcast.alerts.schemas import (
     WebhookCreated,
     WebhookIn,
     WebhookOut,
+    webhook_json,
 )
 from shimcast.alerts.targets import TargetRefused, check_target
 from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
@@ -132,21 +133,47 @@ def post_webhook(
     settings: SettingsDep,
     key: Annotated[ApiKey, Depends(require_scope("admin"))],
 ) -> WebhookCreated:
-    url = str(body.url)
-    try:
-        check_target(url, settings.webhook_allowed_networks)
-    except TargetRefused as refused:
-        raise Unprocessable([problem(["body", "url"], f"webhook target {refused}")]) from None
+    """A notification target: `{"url"}` (kind standard, slack or teams) or `{"kind": "email",
+    "recipients": [...]}`; same outbox, retries and delivery log for every kind."""
+    url = str(body.url) if body.url is not None else None
+    if body.kind == "email":
+        problems = []
+        if url is not None:
+            problems.append(problem(["body", "url"], "an e-mail target takes recipients, no url"))
+        if not body.recipients:
+            problems.append(problem(["body", "recipients"], "an e-mail target needs recipients"))
+        if not settings.smtp_ready:
+            msg = "e-mail targets need SHIMCAST_SMTP_HOST and SHIMCAST_SMTP_FROM on the server"
+            problems.append(problem(["body", "kind"], msg))
+        if problems:
+            raise Unprocessable(problems)
+    else:
+        if body.recipients is not None:
+            msg = f"recipients are for e-mail targets; a {body.kind} target takes a url"
+            raise Unprocessable([problem(["body", "recipients"], msg)])
+        if url is None:
+            raise Unprocessable([problem(["body", "url"], f"a {body.kind} target needs a url")])
+        try:
+            check_target(url, settings.webhook_allowed_networks)
+        except TargetRefused as refused:
+            raise Unprocessable([problem(["body", "url"], f"webhook target {refused}")]) from None
     subscription = service.create_subscription(
-        session, url, body.min_severity, body.site, key.name or key.prefix
+        session,
+        kind=body.kind,
+        url=url,
+        recipients=body.recipients,
+        min_severity=body.min_severity,
+        site=body.site,
+        created_by=key.name or key.prefix,
     )
-    return WebhookCreated.model_validate(subscription)
+    secret = None if body.kind == "email" else subscription.secret
+    return WebhookCreated(**webhook_json(subscription), secret=secret)
 
 
 @router.get("/webhooks", dependencies=admin)
 def get_webhooks(session: SessionDep, limit: Limit = 100, offset: Offset = 0) -> Page[WebhookOut]:
     total, rows = service.list_subscriptions(session, limit, offset)
-    return Page(total=total, items=[WebhookOut.model_validate(r) for r in rows])
+    return Page(total=total, items=[WebhookOut(**webhook_json(r)) for r in rows])
 
 
 @router.delete("/webhooks/{webhook_id}", status_code=204, dependencies=admin)

@@ -5,7 +5,7 @@ from typing import Annotated, Literal
 
 from pydantic import AnyHttpUrl, BaseModel, Field
 
-from shimcast.schemas import MAX_ID, OutModel, PlanTime, StrictModel
+from shimcast.schemas import MAX_ID, PlanTime, StrictModel
 
 Severity = Literal["warning", "minor", "major", "critical"]
 AlertStatus = Literal["firing", "acknowledged", "resolved"]
@@ -18,7 +18,11 @@ Rule = Literal[
     "stale_data",
     "readings_disagree",
 ]
-DeliveryStatus = Literal["pending", "delivered", "dead"]
+DeliveryStatus = Literal["pending", "delivered", "dead", "silenced"]
+TargetKind = Literal["standard", "slack", "teams", "email"]
+EMAIL_ADDRESS = r"^[^@\s<>,;:\"()\[\]]+@[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?\.[A-Za-z]{2,}$"
+"""local@domain.tld without display names, spaces, commas or header characters."""
+EmailAddress = Annotated[str, Field(max_length=254, pattern=EMAIL_ADDRESS)]
 
 
 class AlertNote(BaseModel):
@@ -75,22 +79,51 @@ class AckIn(StrictModel):
 
 
 class WebhookIn(StrictModel):
-    url: AnyHttpUrl
+    """A notification target: ``url`` for the HTTP kinds, ``recipients`` for ``email``."""
+
+    kind: TargetKind = Field(
+        default="standard",
+        description="standard: Standard Webhooks JSON; slack, teams: incoming-webhook bodies; "
+        "email: an e-mail over the server's SMTP settings to `recipients`.",
+    )
+    url: AnyHttpUrl | None = Field(default=None, description="Required unless kind is email.")
+    recipients: list[EmailAddress] | None = Field(
+        default=None, min_length=1, max_length=50, description="kind email only: addresses."
+    )
     min_severity: Severity = "warning"
     site: str | None = Field(default=None, max_length=200)
 
 
-class WebhookOut(OutModel):
+class WebhookOut(BaseModel):
     id: int
-    url: str
+    kind: str
+    url: str | None = Field(description="None for an e-mail target.")
+    recipients: list[str] | None = Field(description="The e-mail target's addresses.")
     min_severity: str
     site: str | None
     created_at: datetime
     created_by: str | None = None
 
 
+def webhook_json(subscription) -> dict:
+    """A subscription row as the API shows it (an e-mail target's empty URL as None)."""
+    return {
+        "id": subscription.id,
+        "kind": subscription.kind,
+        "url": subscription.url or None,
+        "recipients": subscription.recipients,
+        "min_severity": subscription.min_severity,
+        "site": subscription.site,
+        "created_at": subscription.created_at,
+        "created_by": subscription.created_by,
+    }
+
+
 class WebhookCreated(WebhookOut):
-    secret: str = Field(description="Signing secret (Standard Webhooks); shown only here.")
+    secret: str | None = Field(
+        description="Signing secret of an HTTP target (Standard Webhooks headers, sent with every "
+        "kind's POST); shown only here. None for e-mail."
+    )
 
 
 class AttemptOut(BaseModel):

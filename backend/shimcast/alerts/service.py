@@ -207,10 +207,20 @@ def new_secret() -> str:
 
 
 def create_subscription(
-    session: Session, url: str, min_severity: str, site: str | None, created_by: str | None
+    session: Session,
+    *,
+    kind: str,
+    url: str | None,
+    recipients: list[str] | None,
+    min_severity: str,
+    site: str | None,
+    created_by: str | None,
 ) -> WebhookSubscription:
+    """A target; the router has checked that ``url`` or ``recipients`` suits ``kind``."""
     subscription = WebhookSubscription(
-        url=url,
+        kind=kind,
+        url=url or "",
+        recipients=list(dict.fromkeys(recipients)) if recipients else None,
         secret=new_secret(),
         min_severity=min_severity,
         site=site,

@@ -1,0 +1,222 @@
+"""What each kind of notification target receives for one alert event, and the e-mail sender.
+
+Every kind starts from the same event message (``{"type", "alert", "links"}``, as ``outbox.emit``
+writes it) and goes through the same outbox, retries and delivery log:
+
+- ``standard``: the message itself as JSON, signed per Standard Webhooks (``delivery.py``).
+- ``slack``: a Slack incoming-webhook body, ``{"text", "blocks"}`` (mrkdwn section, a context
+  line and a button to the axis page); Mattermost and Rocket.Chat take the same ``text``.
+- ``teams``: a Microsoft Teams message with one Adaptive Card (1.4) attachment, the body the
+  Teams "Workflows" webhook trigger and the older connector webhooks both accept.
+- ``email``: a plain-text e-mail over SMTP (``smtp_*`` settings), its ``Message-ID`` derived
+  from the delivery's ``webhook-id``, so a retry is recognisably the same message.
+
+HTTP kinds are signed alike (the headers are harmless to Slack and Teams and let a relay verify).
+"""
+
+import smtplib
+import ssl
+from email.message import EmailMessage
+from email.utils import formatdate
+
+import orjson
+
+from shimcast.config import Settings
+
+EVENT_WORDS = {
+    "alert.firing": "firing",
+    "alert.acknowledged": "acknowledged",
+    "alert.resolved": "resolved",
+}
+SEVERITY_COLOURS = {"warning": "warning", "minor": "warning", "major": "attention"}
+"""Adaptive Card text colours; critical uses "attention" too, in bold (below)."""
+
+
+def _words(message: dict) -> dict:
+    alert = message["alert"]
+    details = alert.get("details") or {}
+    state = EVENT_WORDS.get(message["type"], message["type"])
+    escalated = details.get("escalated_from") if message["type"] == "alert.firing" else None
+    return {
+        "rule": alert["rule"].replace("_", " "),
+        "severity": alert["severity"],
+        "state": f"{state}, escalated from {escalated.replace('_', ' ')}" if escalated else state,
+        "where": f"{alert['serial']} {alert['axis']}",
+        "site": alert.get("site"),
+        "summary": alert.get("summary") or "",
+        "link": (message.get("links") or {}).get("dashboard"),
+        "acknowledged_by": alert.get("acknowledged_by"),
+        "ack_note": alert.get("ack_note"),
+        "resolution": details.get("resolution") if message["type"] == "alert.resolved" else None,
+    }
+
+
+def headline(message: dict) -> str:
+    """One line: ``CRITICAL · DSH-0001 A · limit exceeded (firing)``."""
+    w = _words(message)
+    return f"{w['severity'].upper()} · {w['where']} · {w['rule']} ({w['state']})"
+
+
+def _facts(w: dict) -> list[tuple[str, str]]:
+    facts = [("Head and axis", w["where"])]
+    if w["site"]:
+        facts.append(("Site", w["site"]))
+    facts.append(("Severity", w["severity"]))
+    facts.append(("State", w["state"]))
+    if w["acknowledged_by"]:
+        note = f": {w['ack_note']}" if w["ack_note"] else ""
+        facts.append(("Acknowledged by", f"{w['acknowledged_by']}{note}"))
+    if w["resolution"]:
+        facts.append(("Resolution", w["resolution"]))
+    return facts
+
+
+def _slack_escape(text: str) -> str:
+    """Slack's three control characters in mrkdwn text."""
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def slack_body(message: dict) -> dict:
+    w = _words(message)
+    title = _slack_escape(headline(message))
+    facts = " · ".join(f"{k}: {v}" for k, v in _facts(w))
+    blocks: list[dict] = [
+        {
+            "type": "section",
+            "text": {"type": "mrkdwn", "text": f"*{title}*\n{_slack_escape(w['summary'])}"},
+        },
+        {
+            "type": "context",
+            "elements": [{"type": "mrkdwn", "text": _slack_escape(facts)}],
+        },
+    ]
+    if w["link"]:
+        blocks.append(
+            {
+                "type": "actions",
+                "elements": [
+                    {
+                        "type": "button",
+                        "text": {"type": "plain_text", "text": "Open the axis"},
+                        "url": w["link"],
+                    }
+                ],
+            }
+        )
+    return {"text": f"{headline(message)}: {w['summary']}", "blocks": blocks}
+
+
+def teams_body(message: dict) -> dict:
+    w = _words(message)
+    card: dict = {
+        "$schema": "http://adaptivecards.io/schemas/adaptive-card.json",
+        "type": "AdaptiveCard",
+        "version": "1.4",
+        "body": [
+            {
+                "type": "TextBlock",
+                "text": headline(message),
+                "weight": "bolder",
+                "size": "medium",
+                "wrap": True,
+                "color": SEVERITY_COLOURS.get(w["severity"], "attention"),
+            },
+            {"type": "TextBlock", "text": w["summary"], "wrap": True},
+            {
+                "type": "FactSet",
+                "facts": [{"title": k, "value": v} for k, v in _facts(w)],
+            },
+        ],
+    }
+    if w["link"]:
+        card["actions"] = [{"type": "Action.OpenUrl", "title": "Open the axis", "url": w["link"]}]
+    return {
+        "type": "message",
+        "summary": headline(message),
+        "attachments": [
+            {
+                "contentType": "application/vnd.microsoft.card.adaptive",
+                "contentUrl": None,
+                "content": card,
+            }
+        ],
+    }
+
+
+def http_body(kind: str, message: dict) -> bytes:
+    """The POST body a target of ``kind`` gets (``standard``, ``slack`` or ``teams``)."""
+    if kind == "slack":
+        return orjson.dumps(slack_body(message))
+    if kind == "teams":
+        return orjson.dumps(teams_body(message))
+    return orjson.dumps(message)
+
+
+def email_message(
+    message: dict, *, sender: str, recipients: list[str], webhook_id: str
+) -> EmailMessage:
+    """The e-mail of one delivery; ``Message-ID`` is ``<webhook_id@shimcast>`` on every retry."""
+    w = _words(message)
+    mail = EmailMessage()
+    mail["Subject"] = f"[Shimcast] {headline(message)}"
+    mail["From"] = sender
+    mail["To"] = ", ".join(recipients)
+    mail["Date"] = formatdate(localtime=False, usegmt=True)
+    mail["Message-ID"] = f"<{webhook_id}@shimcast>"
+    mail["Auto-Submitted"] = "auto-generated"
+    mail["X-Shimcast-Event"] = message["type"]
+    lines = [headline(message), "", w["summary"], ""]
+    lines += [f"{k}: {v}" for k, v in _facts(w)]
+    if w["link"]:
+        lines += ["", f"Open the axis: {w['link']}"]
+    lines += ["", f"Event {message['type']}, delivery {webhook_id}."]
+    mail.set_content("\n".join(lines) + "\n")
+    return mail
+
+
+def send_email(
+    settings: Settings, message: dict, recipients: list[str], webhook_id: str
+) -> tuple[int | None, str | None]:
+    """Send one e-mail; ``(SMTP reply code, error)`` as the delivery log records them.
+
+    250 with no error is delivered. A refused recipient among accepted ones is delivered with
+    the refused addresses in the error; every recipient refused, or any other SMTP error reply,
+    is a failed attempt with its code (retried like an HTTP failure). Transport failures record
+    only ``timeout`` or ``connection failed``.
+    """
+    if not settings.smtp_ready:
+        return None, "SMTP is not configured (SHIMCAST_SMTP_HOST, SHIMCAST_SMTP_FROM)"
+    mail = email_message(
+        message, sender=settings.smtp_from, recipients=recipients, webhook_id=webhook_id
+    )
+    try:
+        with smtplib.SMTP(
+            settings.smtp_host, settings.smtp_port, timeout=settings.smtp_timeout_s
+        ) as smtp:
+            smtp.ehlo()
+            if settings.smtp_starttls:
+                if not smtp.has_extn("starttls"):
+                    return None, "the SMTP server does not offer STARTTLS"
+                context = ssl.create_default_context(cafile=settings.smtp_tls_ca_file)
+                smtp.starttls(context=context)
+                smtp.ehlo()
+            if settings.smtp_user:
+                secret = settings.smtp_password
+                smtp.login(settings.smtp_user, secret.get_secret_value() if secret else "")
+            refused = smtp.send_message(mail, to_addrs=recipients)
+    except smtplib.SMTPRecipientsRefused as error:
+        codes = [code for code, _ in error.recipients.values()]
+        return (codes[0] if codes else None), "SMTP: every recipient refused"
+    except smtplib.SMTPResponseException as error:
+        return error.smtp_code, f"SMTP {error.smtp_code}"
+    except smtplib.SMTPNotSupportedError:
+        return None, "SMTP: the server does not support this (AUTH?)"
+    except ssl.SSLError:
+        return None, "TLS failed"
+    except TimeoutError:
+        return None, "timeout"
+    except (OSError, smtplib.SMTPException):
+        return None, "connection failed"
+    if refused:
+        return 250, "SMTP: refused " + ", ".join(sorted(refused))
+    return 250, None

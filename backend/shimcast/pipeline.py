@@ -14,11 +14,12 @@ stored, estimated and judged, or none of it is; ``ingest_backlash``, ``ingest_ad
 transaction (a connector's poll, a completed job, a bulk loader).
 """
 
+from datetime import UTC
 from typing import NamedTuple
 
 from sqlalchemy.orm import Session
 
-from shimcast.alerts import lifecycle
+from shimcast.alerts import lifecycle, rules
 from shimcast.core.estimation import FilterParams
 from shimcast.estimates import service as estimates
 from shimcast.estimates.evidence import AxisEvidence
@@ -122,6 +123,12 @@ def ingest_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimA
 
 
 def add_adjustment(session: Session, axis: Axis, body: AdjustmentIn) -> ShimAdjustment:
+    """An adjustment recorded without a job: it answers the axis's adjustment-family alert as a
+    completed job does (resolved first; the judgement after it fires a new one if the condition
+    still holds). Jump and preload alerts are left to their rules, which look at the adjustment."""
+    when = body.performed_at.astimezone(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    reason = f"answered by the adjustment of {when}"
+    lifecycle.resolve_answered(session, axis, reason, rules.ADJUSTMENT_FAMILY)
     row = ingest_adjustment(session, axis, body)
     session.commit()
     return row

@@ -84,26 +84,39 @@ def test_the_family_escalates_in_place_and_resolves_once(app, client, auth, head
     link = events[-1].payload["links"]["dashboard"]
     assert link == "https://shimcast.plant.example/heads/DSH-0001/axes/A"
 
-    # Urgency falling (the limit no longer passed, the due date still "close" by these wide
-    # settings) lowers the same alert in place, without a notification.
+    # An adjustment answers the alert (as a completed job does): it resolves, and the
+    # condition that still holds after the work (the due date "close" by these wide settings)
+    # fires a new one.
     adjust(client, auth["maintain"], after_deg=0.0005)
-    [lower] = family(client, auth)
-    assert lower["id"] == planned["id"] and lower["rule"] == "adjustment_due"
-    assert lower["severity"] == "major"
-    n_events = len(events)
-    assert (
-        session.scalar(
-            select(func.count()).select_from(AlertEvent).where(AlertEvent.alert_id == planned["id"])
+    answered = client.get(f"/api/v1/alerts/{planned['id']}", headers=auth["read"]).json()
+    assert answered["status"] == "resolved"
+    assert answered["details"]["resolution"].startswith("answered by the adjustment of ")
+    [again] = [a for a in family(client, auth) if a["status"] != "resolved"]
+    assert again["id"] != planned["id"] and again["rule"] == "adjustment_due"
+
+    # Urgency falling without work (the due lead shortened): lowered in place, no notification.
+    def events_of(alert_id):
+        return session.scalar(
+            select(func.count()).select_from(AlertEvent).where(AlertEvent.alert_id == alert_id)
         )
-        == n_events
-    )
-    # No family condition left: the one alert resolves, once.
+
+    n_events = events_of(again["id"])
     app.state.settings.alerts_due_lead_days = 0.0
+    post_readings(client, auth["ingest"], readings([0.0006]))
+    lower = client.get(f"/api/v1/alerts/{again['id']}", headers=auth["read"]).json()
+    assert (lower["rule"], lower["severity"], lower["status"]) == (
+        "adjustment_planned",
+        "minor",
+        "firing",
+    )
+    assert events_of(again["id"]) == n_events
+    # No family condition left: the one alert resolves, once.
     app.state.settings.alerts_planned_lead_days = 0.0
-    adjust(client, auth["maintain"], after_deg=0.0004)
-    resolved = client.get(f"/api/v1/alerts/{planned['id']}", headers=auth["read"]).json()
+    post_readings(client, auth["ingest"], readings([0.0006]))
+    resolved = client.get(f"/api/v1/alerts/{again['id']}", headers=auth["read"]).json()
     assert resolved["status"] == "resolved"
-    assert family(client, auth) == [resolved]
+    assert events_of(again["id"]) == n_events + 1
+    assert [a["status"] for a in family(client, auth)] == ["resolved", "resolved"]
 
 
 def test_due_now_says_now(client, auth, head):

@@ -29,6 +29,7 @@ from standardwebhooks import Webhook
 from shimcast.alerts.channels import http_body, send_email
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
+from shimcast.alerts.outbox import skip_silenced
 from shimcast.alerts.targets import failure_text, guarded_client
 from shimcast.config import Settings, get_settings
 from shimcast.database import make_engine, make_sessionmaker, utcnow
@@ -99,6 +100,9 @@ def claim_due(
             if next_due is not None and next_due.tzinfo is None:  # MIN() drops the column type
                 next_due = next_due.replace(tzinfo=UTC)
             return [], next_due
+        ids = skip_silenced(session, ids, now)
+        if not ids:
+            return [], now  # all were silenced: look again at once
         session.execute(
             update(WebhookDelivery)
             .where(WebhookDelivery.id.in_(ids))
@@ -201,12 +205,16 @@ def record(maker: sessionmaker[Session], outcomes: list[Outcome], settings: Sett
     """Log every attempt; mark delivered, reschedule with backoff, or mark dead past the window."""
     with maker.begin() as session:
         ids = [o.claimed.delivery_id for o in outcomes]
-        # A subscription deleted meanwhile took its deliveries with it.
-        alive = set(
-            session.scalars(
-                select(WebhookDelivery.id).where(WebhookDelivery.id.in_(ids)).with_for_update()
+        # A subscription deleted meanwhile took its deliveries with it; a silence made meanwhile
+        # marked them silenced (a failed one then stays so: no retry under the silence).
+        alive = {
+            delivery_id: status
+            for delivery_id, status in session.execute(
+                select(WebhookDelivery.id, WebhookDelivery.status)
+                .where(WebhookDelivery.id.in_(ids))
+                .with_for_update()
             )
-        )
+        }
         now = utcnow()
         window = timedelta(seconds=settings.webhook_retry_window_s)
         attempts, updates = [], []
@@ -226,6 +234,8 @@ def record(maker: sessionmaker[Session], outcomes: list[Outcome], settings: Sett
             )
             if outcome.ok:
                 state, next_at, delivered_at = "delivered", None, now
+            elif alive[claimed.delivery_id] == "silenced":
+                state, next_at, delivered_at = "silenced", None, None
             elif now - claimed.created_at >= window:
                 state, next_at, delivered_at = "dead", None, None
             else:

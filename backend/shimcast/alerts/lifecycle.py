@@ -219,21 +219,22 @@ def _resolve(session: Session, axis: Axis, alert: Alert, reason: str, now: datet
     emit(session, axis, alert, "alert.resolved", now)
 
 
-def resolve_answered(session: Session, axis: Axis, reason: str) -> list[int]:
-    """Resolve the axis's open alerts an adjustment answers (``rules.ANSWERED_BY_ADJUSTMENT``),
-    in the caller's transaction. Returns their ids.
+def resolve_answered(
+    session: Session, axis: Axis, reason: str, answered: tuple[str, ...] | None = None
+) -> list[int]:
+    """Resolve the axis's open alerts an adjustment answers (``answered``, by default
+    ``rules.ANSWERED_BY_ADJUSTMENT``), in the caller's transaction. Returns their ids.
 
     Called before the adjustment is stored: the judgement that follows it fires a new alert if
     the condition still holds after the work, so nothing the estimate says is hidden.
     """
+    rules_answered = rules.ANSWERED_BY_ADJUSTMENT if answered is None else answered
     # Serialise with the estimate stage's writers of this axis (PostgreSQL row lock).
     session.get(AxisEstimate, axis.id, with_for_update=True)
     now = utcnow()
-    answered = [
-        alert
-        for alert in _open_alerts(session, axis.id).values()
-        if alert.rule in rules.ANSWERED_BY_ADJUSTMENT
+    alerts = [
+        alert for alert in _open_alerts(session, axis.id).values() if alert.rule in rules_answered
     ]
-    for alert in answered:
+    for alert in alerts:
         _resolve(session, axis, alert, reason, now)
-    return sorted(alert.id for alert in answered)
+    return sorted(alert.id for alert in alerts)

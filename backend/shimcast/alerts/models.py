@@ -160,3 +160,14 @@ class AlertSilence(Base):
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     expires_at: Mapped[datetime]
     ended_at: Mapped[datetime | None] = mapped_column(nullable=True)
+
+
+def silence_covers(head_id, axis_name, now: datetime):
+    """SQL condition: the ``AlertSilence`` row is active at ``now`` and covers the axis
+    (``head_id``, ``axis_name``: values or column expressions) — its own or its whole head."""
+    return (
+        (AlertSilence.head_id == head_id)
+        & (AlertSilence.axis.is_(None) | (AlertSilence.axis == axis_name))
+        & AlertSilence.ended_at.is_(None)
+        & (AlertSilence.expires_at > now)
+    )

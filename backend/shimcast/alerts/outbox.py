@@ -10,7 +10,7 @@ its transaction and every replica's listener publishes them (``alerts/fanout.py`
 import uuid
 from datetime import datetime
 
-from sqlalchemy import event, select
+from sqlalchemy import event, func, select, update
 from sqlalchemy.orm import Session, sessionmaker
 
 from shimcast.alerts import fanout
@@ -22,6 +22,7 @@ from shimcast.alerts.models import (
     AlertSilence,
     WebhookDelivery,
     WebhookSubscription,
+    silence_covers,
 )
 from shimcast.alerts.schemas import alert_json
 from shimcast.config import Settings, get_settings
@@ -47,33 +48,84 @@ def _subscribed(subscription: WebhookSubscription, severity: str, site: str | No
     return subscription.site is None or subscription.site == site
 
 
-def silenced(session: Session, axis: Axis, now: datetime) -> bool:
-    """An unexpired, unended silence covers the axis (or its whole head)."""
-    return (
-        session.scalar(
-            select(AlertSilence.id)
-            .where(
-                AlertSilence.head_id == axis.head_id,
-                (AlertSilence.axis.is_(None)) | (AlertSilence.axis == axis.name),
-                AlertSilence.ended_at.is_(None),
-                AlertSilence.expires_at > now,
-            )
-            .limit(1)
-        )
-        is not None
+def covering_silence(session: Session, axis: Axis, now: datetime) -> int | None:
+    """The id of an unexpired, unended silence of the axis (or its whole head), or None; the
+    oldest when several cover it."""
+    return session.scalar(
+        select(AlertSilence.id)
+        .where(silence_covers(axis.head_id, axis.name, now))
+        .order_by(AlertSilence.id)
+        .limit(1)
     )
+
+
+def silence_queued(session: Session, silence: AlertSilence, now: datetime) -> int:
+    """Mark the queued (pending) deliveries of the alerts a new silence covers as ``silenced``
+    by it, in the caller's transaction; they are never sent. Returns how many."""
+    covered = (
+        select(AlertEvent.id)
+        .join(Alert, AlertEvent.alert_id == Alert.id)
+        .join(Axis, Alert.axis_id == Axis.id)
+        .where(Axis.head_id == silence.head_id)
+    )
+    if silence.axis is not None:
+        covered = covered.where(Axis.name == silence.axis)
+    result = session.execute(
+        update(WebhookDelivery)
+        .where(WebhookDelivery.status == "pending", WebhookDelivery.event_id.in_(covered))
+        .values(status="silenced", silence_id=silence.id, silenced_at=now, next_attempt_at=None)
+    )
+    return result.rowcount or 0
+
+
+def skip_silenced(session: Session, ids: list[int], now: datetime) -> list[int]:
+    """Mark the claimed deliveries whose alert an active silence now covers as ``silenced``
+    (never sent; the log names the silence) and return the others. This catches a silence
+    committed while an event was being written, which neither of the two saw."""
+    covering = (
+        select(func.min(AlertSilence.id))
+        .where(silence_covers(Axis.head_id, Axis.name, now))
+        .correlate(Axis)
+        .scalar_subquery()
+    )
+    rows = session.execute(
+        select(WebhookDelivery.id, covering)
+        .join(AlertEvent, WebhookDelivery.event_id == AlertEvent.id)
+        .join(Alert, AlertEvent.alert_id == Alert.id)
+        .join(Axis, Alert.axis_id == Axis.id)
+        .where(WebhookDelivery.id.in_(ids))
+    ).all()
+    silenced = [(delivery_id, silence_id) for delivery_id, silence_id in rows if silence_id]
+    if silenced:
+        session.execute(
+            update(WebhookDelivery),
+            [
+                {
+                    "id": delivery_id,
+                    "status": "silenced",
+                    "silence_id": silence_id,
+                    "silenced_at": now,
+                    "next_attempt_at": None,
+                }
+                for delivery_id, silence_id in silenced
+            ],
+        )
+    skipped = {delivery_id for delivery_id, _ in silenced}
+    return [i for i in ids if i not in skipped]
 
 
 def emit(session: Session, axis: Axis, alert: Alert, event_type: str, now: datetime) -> None:
     """Write the event and its outbox rows; queue the in-process publication for after commit.
 
-    Under a silence the event is written and published (pages and streams show it) but no
-    delivery is queued."""
+    Under a silence the event is written and published (pages and streams show it) and every
+    matching subscription gets its delivery row as ``silenced`` (naming the silence), so the
+    delivery log says what was not sent and why; no worker is woken for them."""
     head = axis.head
     base_url = settings_of(session).public_base_url
+    silence_id = covering_silence(session, axis, now)
     message = {
         "type": event_type,
-        "alert": alert_json(alert, head.serial, axis.name, head.site),
+        "alert": alert_json(alert, head.serial, axis.name, head.site, silence_id),
         "links": {"dashboard": dashboard_url(base_url, head.serial, axis.name)},
     }
     row = AlertEvent(
@@ -81,24 +133,25 @@ def emit(session: Session, axis: Axis, alert: Alert, event_type: str, now: datet
     )
     session.add(row)
     session.flush()
-    if silenced(session, axis, now):
-        session.info.setdefault(PENDING_KEY, []).append((row.id, message, False))
-        return
+    quiet = silence_id is not None
     deliveries = [
         WebhookDelivery(
             event_id=row.id,
             subscription_id=subscription.id,
             webhook_id=f"msg_{row.uid}_{subscription.id}",
-            status="pending",
+            status="silenced" if quiet else "pending",
             attempts=0,
-            next_attempt_at=now,
+            next_attempt_at=None if quiet else now,
             created_at=now,
+            silence_id=silence_id,
+            silenced_at=now if quiet else None,
         )
         for subscription in session.scalars(select(WebhookSubscription))
         if _subscribed(subscription, alert.severity, head.site)
     ]
     session.add_all(deliveries)
-    session.info.setdefault(PENDING_KEY, []).append((row.id, message, bool(deliveries)))
+    wake = bool(deliveries) and not quiet
+    session.info.setdefault(PENDING_KEY, []).append((row.id, message, wake))
 
 
 @event.listens_for(Session, "before_commit")

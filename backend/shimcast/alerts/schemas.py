@@ -50,10 +50,17 @@ class AlertOut(BaseModel):
     )
     resolved_at: datetime | None = None
     details: dict
+    silenced: bool = Field(
+        default=False, description="An active silence covers the axis: no notifications now."
+    )
+    silence_id: int | None = Field(default=None, description="That silence (the oldest).")
 
 
-def alert_json(alert, serial: str, axis_name: str, site: str | None) -> dict:
-    """The JSON object of an alert row: list items, SSE data and webhook bodies all use it."""
+def alert_json(
+    alert, serial: str, axis_name: str, site: str | None, silence_id: int | None = None
+) -> dict:
+    """The JSON object of an alert row: list items, SSE data and webhook bodies all use it.
+    ``silence_id``: the active silence covering its axis at the time (None: not silenced)."""
     return AlertOut(
         id=alert.id,
         rule=alert.rule,
@@ -71,6 +78,8 @@ def alert_json(alert, serial: str, axis_name: str, site: str | None) -> dict:
         notes=alert.notes or [],
         resolved_at=alert.resolved_at,
         details=alert.details or {},
+        silenced=silence_id is not None,
+        silence_id=silence_id,
     ).model_dump(mode="json")
 
 
@@ -147,6 +156,10 @@ class DeliveryOut(BaseModel):
     last_status_code: int | None
     last_latency_ms: float | None
     last_error: str | None
+    silence_id: int | None = Field(
+        description="status silenced: the silence that covered the alert; nothing was sent."
+    )
+    silenced_at: datetime | None
     log: list[AttemptOut]
 
 
@@ -180,3 +193,7 @@ class SilenceOut(BaseModel):
     expires_at: datetime
     ended_at: datetime | None
     active: bool
+    silenced_deliveries: int = Field(
+        description="Deliveries this silence kept from being sent (status silenced in the "
+        "delivery log): queued ones it cancelled and those of events while it was active."
+    )

@@ -14,8 +14,9 @@ from shimcast.alerts.models import (
     WebhookAttempt,
     WebhookDelivery,
     WebhookSubscription,
+    silence_covers,
 )
-from shimcast.alerts.outbox import emit
+from shimcast.alerts.outbox import emit, silence_queued
 from shimcast.alerts.schemas import alert_json
 from shimcast.database import utcnow
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
@@ -28,6 +29,24 @@ def _alert_query():
         .join(Axis, Alert.axis_id == Axis.id)
         .join(Head, Axis.head_id == Head.id)
     )
+
+
+def _silences_of(session: Session, axis_ids: set[int]) -> dict[int, int]:
+    """axis id → the oldest active silence covering it, for the axes that have one."""
+    if not axis_ids:
+        return {}
+    rows = session.execute(
+        select(Axis.id, func.min(AlertSilence.id))
+        .join(AlertSilence, silence_covers(Axis.head_id, Axis.name, utcnow()))
+        .where(Axis.id.in_(axis_ids))
+        .group_by(Axis.id)
+    )
+    return {key: value for key, value in rows}
+
+
+def _items(session: Session, rows) -> list[dict]:
+    silences = _silences_of(session, {row[0].axis_id for row in rows})
+    return [alert_json(*row, silences.get(row[0].axis_id)) for row in rows]
 
 
 def list_alerts(
@@ -56,14 +75,14 @@ def list_alerts(
     rows = session.execute(
         query.order_by(Alert.started_at.desc(), Alert.id.desc()).limit(limit).offset(offset)
     ).all()
-    return total, [alert_json(*row) for row in rows]
+    return total, _items(session, rows)
 
 
 def get_alert(session: Session, alert_id: int) -> dict:
     row = session.execute(_alert_query().where(Alert.id == alert_id)).first()
     if row is None:
         raise NotFound(f"no alert {alert_id}")
-    return alert_json(*row)
+    return _items(session, [row])[0]
 
 
 def acknowledge(session: Session, alert_id: int, who: str | None, note: str | None) -> dict:
@@ -130,7 +149,19 @@ def acknowledge_many(session: Session, ids: list[int], who: str | None, note: st
 # --- silences -----------------------------------------------------------------------------------
 
 
-def _silence_out(silence: AlertSilence, serial: str, now) -> dict:
+def _silenced_counts(session: Session, silence_ids: list[int]) -> dict[int, int]:
+    """silence id → deliveries it kept from being sent (at emit time or cancelled queued)."""
+    if not silence_ids:
+        return {}
+    rows = session.execute(
+        select(WebhookDelivery.silence_id, func.count())
+        .where(WebhookDelivery.silence_id.in_(silence_ids))
+        .group_by(WebhookDelivery.silence_id)
+    )
+    return {key: value for key, value in rows}
+
+
+def _silence_out(silence: AlertSilence, serial: str, now, silenced_deliveries: int) -> dict:
     return {
         "id": silence.id,
         "serial": serial,
@@ -141,6 +172,7 @@ def _silence_out(silence: AlertSilence, serial: str, now) -> dict:
         "expires_at": silence.expires_at,
         "ended_at": silence.ended_at,
         "active": silence.ended_at is None and silence.expires_at > now,
+        "silenced_deliveries": silenced_deliveries,
     }
 
 
@@ -160,8 +192,10 @@ def create_silence(session: Session, body, who: str | None) -> dict:
         expires_at=body.expires_at,
     )
     session.add(silence)
+    session.flush()
+    cancelled = silence_queued(session, silence, now)
     session.commit()
-    return _silence_out(silence, head.serial, now)
+    return _silence_out(silence, head.serial, now, cancelled)
 
 
 def list_silences(
@@ -182,7 +216,10 @@ def list_silences(
         .limit(limit)
         .offset(offset)
     ).all()
-    return total, [_silence_out(silence, serial, now) for silence, serial in rows]
+    counts = _silenced_counts(session, [silence.id for silence, _ in rows])
+    return total, [
+        _silence_out(silence, serial, now, counts.get(silence.id, 0)) for silence, serial in rows
+    ]
 
 
 def end_silence(session: Session, silence_id: int) -> dict:
@@ -198,7 +235,8 @@ def end_silence(session: Session, silence_id: int) -> dict:
     if silence.ended_at is None and silence.expires_at > now:
         silence.ended_at = now
         session.commit()
-    return _silence_out(silence, serial, now)
+    counts = _silenced_counts(session, [silence.id])
+    return _silence_out(silence, serial, now, counts.get(silence.id, 0))
 
 
 def new_secret() -> str:
@@ -302,6 +340,8 @@ def list_deliveries(
             "last_status_code": delivery.last_status_code,
             "last_latency_ms": delivery.last_latency_ms,
             "last_error": delivery.last_error,
+            "silence_id": delivery.silence_id,
+            "silenced_at": delivery.silenced_at,
             "log": attempts[delivery.id],
         }
         for delivery, event_type, alert_id in rows

@@ -109,6 +109,8 @@ def dashboard_features(request: Request) -> dict[str, bool]:
     return {
         "alerts": "/api/v1/alerts" in paths,
         "alert_ack": "/api/v1/alerts/{alert_id}/ack" in paths,
+        "alert_ack_many": "/api/v1/alerts/ack" in paths,
+        "silences": "/api/v1/silences" in paths,
         "events": "/api/v1/events" in paths,
         "jobs": "/api/v1/jobs" in paths,
         "csv": any(p.get("name") == "format" for p in list_params),

@@ -3,15 +3,11 @@
 against a local HTTP receiver; one outbox, retry and delivery log for all of them."""
 
 import datetime as dt
-import email
 import ipaddress
 import ssl
-import threading
-from email import policy
 
 import pytest
 from aiosmtpd.controller import Controller
-from aiosmtpd.smtp import AuthResult, LoginPassword
 from alerts_helpers import (
     FAST,
     Receiver,
@@ -27,10 +23,9 @@ from cryptography import x509
 from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import NameOID
+from smtp_helpers import PASSWORD, USER, Inbox, check_login
 
 from shimcast.config import Settings
-
-USER, PASSWORD = "shimcast", "s3cret-pw"
 
 
 @pytest.fixture(scope="module")
@@ -67,33 +62,6 @@ def tls_files(tmp_path_factory) -> tuple[str, str]:
         )
     )
     return str(cert_path), str(key_path)
-
-
-class Inbox:
-    """aiosmtpd handler: answers 451 to its first ``fail_first`` messages, then 250."""
-
-    def __init__(self, fail_first: int = 0):
-        self.fail_first = fail_first
-        self.tries = 0
-        self.messages: list[tuple[str, list[str], email.message.EmailMessage]] = []
-        self.lock = threading.Lock()
-
-    async def handle_DATA(self, server, session, envelope):  # noqa: N802 - aiosmtpd's naming
-        with self.lock:
-            self.tries += 1
-            if self.tries <= self.fail_first:
-                return "451 4.3.0 mailbox busy, try again later"
-            parsed = email.message_from_bytes(envelope.content, policy=policy.default)
-            self.messages.append((envelope.mail_from, list(envelope.rcpt_tos), parsed))
-        return "250 2.0.0 OK"
-
-
-def check_login(server, session, envelope, mechanism, auth_data) -> AuthResult:
-    ok = isinstance(auth_data, LoginPassword) and (auth_data.login, auth_data.password) == (
-        USER.encode(),
-        PASSWORD.encode(),
-    )
-    return AuthResult(success=ok, handled=False)
 
 
 @pytest.fixture

@@ -33,7 +33,7 @@ SERVE = (
 )
 
 
-def _free_port() -> int:
+def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
@@ -72,6 +72,43 @@ class Server:
         return response.json()
 
 
+def launch_server(
+    url: str, keys: dict[str, str], env: dict[str, str] | None = None, port: int | None = None
+) -> Server:
+    """``shimcast`` on ``url`` in a process of its own (settings beyond the SERVE line from
+    ``env``, as SHIMCAST_… variables), up and answering its health check."""
+    port = port or free_port()
+    process = subprocess.Popen(
+        [sys.executable, "-c", SERVE, url, str(port)],
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        env={**os.environ, **(env or {})},
+    )
+    srv = Server(f"http://127.0.0.1:{port}", keys, process)
+    deadline = time.monotonic() + 60
+    while True:
+        if process.poll() is not None:
+            raise RuntimeError(f"server exited with {process.returncode}")
+        try:
+            if httpx.get(f"{srv.base_url}/api/v1/health", timeout=1).status_code == 200:
+                return srv
+        except httpx.TransportError:
+            pass
+        if time.monotonic() > deadline:
+            process.kill()
+            raise RuntimeError("server did not come up")
+        time.sleep(0.1)
+
+
+def stop_server(srv: Server) -> None:
+    srv.process.terminate()
+    try:
+        srv.process.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        srv.process.kill()
+        srv.process.wait()
+
+
 @pytest.fixture(scope="session")
 def chromium_path() -> str:
     if not os.path.exists(CHROMIUM):
@@ -98,24 +135,7 @@ def server(tmp_path_factory, chromium_path) -> Server:
             for scope in ("ingest", "maintain", "admin")
         }
     engine.dispose()
-    port = _free_port()
-    process = subprocess.Popen(
-        [sys.executable, "-c", SERVE, url, str(port)], cwd=REPO, stdout=subprocess.DEVNULL
-    )
-    srv = Server(f"http://127.0.0.1:{port}", keys, process)
-    deadline = time.monotonic() + 30
-    while True:
-        if process.poll() is not None:
-            raise RuntimeError(f"server exited with {process.returncode}")
-        try:
-            if httpx.get(f"{srv.base_url}/api/v1/health", timeout=1).status_code == 200:
-                break
-        except httpx.TransportError:
-            pass
-        if time.monotonic() > deadline:
-            process.kill()
-            raise RuntimeError("server did not come up")
-        time.sleep(0.1)
+    srv = launch_server(url, keys)
     now = datetime.now(UTC)
     for days_ago, reversal in ((200, 0.0021), (100, 0.0027), (3, 0.0034)):
         response = srv.api(
@@ -126,12 +146,7 @@ def server(tmp_path_factory, chromium_path) -> Server:
         )
         assert response.status_code == 201, response.text
     yield srv
-    process.terminate()
-    try:
-        process.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
+    stop_server(srv)
 
 
 @pytest.fixture(scope="session")

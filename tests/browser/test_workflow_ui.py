@@ -1,5 +1,6 @@
 """The dashboard's language, units, stale data, drive editing, layouts and the job loop."""
 
+import json
 import re
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -494,14 +495,115 @@ def test_alert_wording_severities_and_bulk_acknowledge(tab, server):
     assert len(firing) >= 2
     tab.open(f"/heads/{serial}")
     tab.sign_in(server.keys["maintain"])
+    acks = []
+    page.on(
+        "request",
+        lambda r: "/ack" in r.url and r.method == "POST" and acks.append((r.url, r.post_data)),
+    )
     page.check("#alerts .ack-all")
+    page.fill("#alerts .bulk-note", "both seen, job planned")
     page.click("#alerts button[data-ack-selected]")
     page.wait_for_function(
         "document.querySelectorAll('#alerts li[data-status=firing]').length === 0", timeout=10_000
     )
-    states = {a["status"] for a in server.get(f"/api/v1/alerts?serial={serial}")["items"]}
-    assert "firing" not in states
+    # One request for all of them: the bulk endpoint, atomic on the server.
+    assert len(acks) == 1 and acks[0][0].endswith("/api/v1/alerts/ack"), acks
+    assert sorted(json.loads(acks[0][1])["ids"]) == sorted(a["id"] for a in firing)
+    items = server.get(f"/api/v1/alerts?serial={serial}")["items"]
+    assert "firing" not in {a["status"] for a in items}
+    assert {a["ack_note"] for a in items if a["id"] in {f["id"] for f in firing}} == {
+        "both seen, job planned"
+    }
     # "acknowledged" is said once per alert line.
     for line in page.locator("#alerts li[data-status=acknowledged] .summary").all_inner_texts():
         assert line.count("acknowledged") == 1, line
+    assert tab.errors == []
+
+
+def test_silences_ui_create_mark_and_end(tab, server):
+    """Silence a head's axis with a reason and an expiry; its alerts show "silenced" (and the
+    other axis's do not); the list says who and why; ending it removes the marker."""
+    serial = "SIL-1"
+    make_head(server, serial)
+    for axis in ("A", "C"):
+        post_readings(server, serial, axis, [90, 60, 30, 10])
+        post_readings_above_limit(server, serial, axis, 0.012)
+    page = tab.page
+    tab.open(f"/heads/{serial}")
+    assert page.locator("#silences-section").is_visible()
+    assert page.locator("#alerts .chip.silenced").count() == 0
+    tab.sign_in(server.keys["maintain"])
+    page.select_option("#silence-axis", "A")
+    page.select_option("#silence-for", "custom")
+    until = (datetime.now() + timedelta(days=2)).strftime("%Y-%m-%dT%H:%M")
+    page.fill("#silence-until", until)
+    page.click(".silence-form button[type=submit]")  # no reason: refused in the page
+    assert "Say why" in page.locator(".silence-form .form-msg").inner_text()
+    page.fill("#silence-reason", "spindle rebuild, readings unreliable")
+    page.click(".silence-form button[type=submit]")
+    page.wait_for_selector("#silences li[data-active=true]")
+    item = page.locator("#silences li[data-active=true]").inner_text()
+    assert "axis A" in item and "browser-maintain" in item and "spindle rebuild" in item
+    [made] = server.get(f"/api/v1/silences?serial={serial}&active=true")["items"]
+    assert made["axis"] == "A" and made["created_by"] == "browser-maintain"
+    expires = datetime.fromisoformat(made["expires_at"])
+    assert abs(expires - (datetime.now(UTC) + timedelta(days=2))) < timedelta(minutes=2)
+
+    page.wait_for_selector("#alerts li .chip.silenced")
+    marked = page.eval_on_selector_all(
+        "#alerts li[data-alert-id]",
+        "ls => ls.map(l => [l.querySelector('b').textContent,"
+        " !!l.querySelector('.chip.silenced')])",
+    )
+    assert {axis for axis, silenced in marked if silenced} == {"A"}
+    assert any(axis == "C" and not silenced for axis, silenced in marked)
+    title = page.locator("#alerts .chip.silenced").first.get_attribute("title")
+    assert "browser-maintain" in title and "spindle rebuild" in title
+    page.screenshot(path="/tmp/shimcast-silences.png", full_page=True)
+
+    page.click(f"#silences button[data-end-silence='{made['id']}']")
+    page.wait_for_selector("#silences li[data-active=false]")
+    page.wait_for_function("document.querySelectorAll('#alerts .chip.silenced').length === 0")
+    assert server.get(f"/api/v1/silences?serial={serial}&active=true")["total"] == 0
+    assert tab.errors == []
+
+
+def test_escalation_shows_in_place(tab, server):
+    """The adjustment family is one line per axis: when the axis passes its limit, the open
+    page's line for it changes rule and severity in place (live, via the event stream) and says
+    what it escalated from."""
+    serial = "ESC-1"
+    make_head(server, serial)
+    now = datetime.now(UTC)
+    rows = [
+        {
+            "measured_at": (now - timedelta(days=60 - 3 * i)).isoformat(),
+            "backlash_deg": 0.0020 + 0.00011 * i,
+            "method": "laser_interferometer",
+        }
+        for i in range(20)
+    ]
+    path = f"/api/v1/heads/{serial}/axes/A/backlash"
+    assert server.api("POST", path, "ingest", json={"measurements": rows}).status_code == 201
+    [first] = server.get(f"/api/v1/alerts?serial={serial}&status=firing")["items"]
+    assert first["rule"] in ("adjustment_planned", "adjustment_due"), first
+    page = tab.page
+    tab.open(f"/heads/{serial}")
+    line = page.locator(f"#alerts li[data-alert-id='{first['id']}']")
+    assert line.get_attribute("data-rule") == first["rule"]
+    assert page.locator("#alerts li[data-alert-id]").count() == 1
+
+    post_readings_above_limit(server, serial, "A", 0.012)
+    page.wait_for_function(
+        f"document.querySelector(\"#alerts li[data-alert-id='{first['id']}']\")"
+        "?.dataset.rule === 'limit_exceeded'",
+        timeout=15_000,
+    )
+    family = "#alerts li[data-alert-id]:not([data-rule=abnormal_jump])"
+    assert page.locator(family).count() == 1  # still one line for the family, same id
+    assert line.get_attribute("data-severity") == "critical"
+    assert line.locator(".chip.sev-critical").count() == 1
+    assert line.locator(f"[data-escalated-from='{first['rule']}']").count() == 1
+    assert "escalated from adjustment" in line.inner_text()
+    line.screenshot(path="/tmp/shimcast-escalated.png")
     assert tab.errors == []

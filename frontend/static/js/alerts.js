@@ -63,6 +63,27 @@ export function alertText(alert, U = angleUnit(null)) {
   return alert.summary || alert.rule;
 }
 
+/** "silenced until …" when an active silence covers the alert's axis (``silences``: id → silence). */
+function silencedHtml(a, silences) {
+  if (!a.silenced) return "";
+  const silence = silences?.get(a.silence_id);
+  const title = silence
+    ? t("silences.marker_title", { until: fmtDateTime(silence.expires_at), who: silence.created_by || "–", reason: silence.reason })
+    : t("silences.marker_title_short");
+  return html` <span class="chip silenced" data-silenced="${a.silence_id}" title="${title}">${t("silences.marker")}</span>`;
+}
+
+/** An escalated alert (planned → due → limit, in place) says what it rose from. */
+function escalatedText(a) {
+  const from = a.details?.escalated_from;
+  if (!from || a.status === "resolved") return "";
+  return html` · <span class="escalated" data-escalated-from="${from}">${t("alerts.escalated_from", { rule: ruleName(from) })}</span>`;
+}
+
+function ruleName(rule) {
+  return t(`rule.${rule}`) === `rule.${rule}` ? rule : t(`rule.${rule}`);
+}
+
 function stateText(a) {
   if (a.status === "resolved") return t("alerts.resolved", { when: fmtDateTime(a.resolved_at) });
   if (a.status === "acknowledged") {
@@ -74,9 +95,12 @@ function stateText(a) {
 
 /**
  * Draw ``items`` into ``list``. ``unitFor(alert)`` gives the axis's display unit; ``actions(alert)``
- * may add buttons (``html``) per alert; ``onChange`` runs after an acknowledgement.
+ * may add buttons (``html``) per alert; ``onChange`` runs after an acknowledgement; ``silences``
+ * (id → silence) lets the "silenced" marker say until when, by whom and why.
+ * One alert is acknowledged with ``POST /api/v1/alerts/{id}/ack``, several selected ones with one
+ * ``POST /api/v1/alerts/ack`` (atomic: all or none).
  */
-export function renderAlerts(list, items, { withAxis = false, canAck = true, onChange, unitFor, actions } = {}) {
+export function renderAlerts(list, items, { withAxis = false, canAck = true, onChange, unitFor, actions, silences } = {}) {
   if (!items.length) {
     setHtml(list, html`<li class="muted">${t("alerts.none")}</li>`);
     return;
@@ -84,6 +108,8 @@ export function renderAlerts(list, items, { withAxis = false, canAck = true, onC
   const firing = items.filter((a) => a.status === "firing");
   const bulk = canAck && firing.length > 1
     ? html`<li class="bulk"><label class="nowrap"><input type="checkbox" class="ack-all"> ${t("alerts.select_all")}</label>
+        <input type="text" class="ack-note bulk-note" placeholder="${t("alerts.note")}"
+          aria-label="${t("alerts.bulk_note")}" maxlength="2000">
         <button type="button" class="secondary" data-ack-selected>${t("alerts.ack_selected")}</button></li>`
     : "";
   setHtml(list, html`${bulk}${items
@@ -97,22 +123,23 @@ export function renderAlerts(list, items, { withAxis = false, canAck = true, onC
              aria-label="${t("alerts.ack_one", { text })}">${t("alerts.ack")}</button></span>`
         : "";
       const extra = actions ? actions(a) : "";
-      return html`<li data-alert-id="${a.id}" data-status="${a.status}" data-rule="${a.rule}">
-        ${severityChipHtml(a.severity)}
+      return html`<li data-alert-id="${a.id}" data-status="${a.status}" data-rule="${a.rule}" data-severity="${a.severity}">
+        ${severityChipHtml(a.severity)}${silencedHtml(a, silences)}
         <span class="summary">${withAxis ? html`<b>${a.axis}</b> · ` : ""}${text}
-          <span class="span">${t(`rule.${a.rule}`) === `rule.${a.rule}` ? a.rule : t(`rule.${a.rule}`)} · ${stateText(a)}</span>
+          <span class="span">${ruleName(a.rule)}${escalatedText(a)} · ${stateText(a)}</span>
           ${a.ack_note ? html`<span class="span note">“${a.ack_note}”</span>` : ""}</span>${ack}${extra}</li>`;
     })}`);
-  const acknowledge = async (ids, button) => {
+  const acknowledge = async (ids, button, note) => {
     if (!apiKey()) {
       askForKey(t("alerts.ack_needs_key"));
       return;
     }
     button.disabled = true;
     try {
-      for (const id of ids) {
-        const note = list.querySelector(`input[data-note-for="${id}"]`)?.value.trim();
-        await api(`/api/v1/alerts/${id}/ack`, { method: "POST", body: note ? { note } : {} });
+      if (ids.length === 1) {
+        await api(`/api/v1/alerts/${ids[0]}/ack`, { method: "POST", body: note ? { note } : {} });
+      } else {
+        await api("/api/v1/alerts/ack", { method: "POST", body: note ? { ids, note } : { ids } });
       }
       onChange?.();
     } catch (error) {
@@ -121,14 +148,17 @@ export function renderAlerts(list, items, { withAxis = false, canAck = true, onC
     }
   };
   for (const button of list.querySelectorAll("button[data-ack]")) {
-    button.addEventListener("click", () => acknowledge([button.dataset.ack], button));
+    button.addEventListener("click", () => {
+      const note = list.querySelector(`input[data-note-for="${button.dataset.ack}"]`)?.value.trim();
+      acknowledge([Number(button.dataset.ack)], button, note);
+    });
   }
   list.querySelector(".ack-all")?.addEventListener("change", (e) => {
     for (const box of list.querySelectorAll(".ack-pick")) box.checked = e.target.checked;
   });
   const selected = list.querySelector("button[data-ack-selected]");
   selected?.addEventListener("click", () => {
-    const ids = [...list.querySelectorAll(".ack-pick:checked")].map((b) => b.dataset.pick);
-    if (ids.length) acknowledge(ids, selected);
+    const ids = [...list.querySelectorAll(".ack-pick:checked")].map((b) => Number(b.dataset.pick));
+    if (ids.length) acknowledge(ids, selected, list.querySelector(".bulk-note")?.value.trim());
   });
 }

@@ -2,6 +2,7 @@
 // card, alerts, jobs, positioning, and the adjustment and CSV upload forms.
 import { ApiError, api, apiKey, describeError, enc, features, shared } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
+import { mountSilences, silenceMap } from "./silences.js";
 import { refreshSources } from "./sources.js";
 import { parseReadingsCsv, serverRowErrors } from "./csv.js";
 import {
@@ -31,7 +32,7 @@ const RANGES = { "3m": 91, "1y": 365, all: null };
 
 const state = {
   axis: null, history: null, shim: null, positioning: null, alerts: [], alertsAvailable: false,
-  jobsAvailable: false, range: "all", compare: [], compareData: new Map(),
+  jobsAvailable: false, range: "all", compare: [], compareData: new Map(), silences: new Map(),
 };
 
 /** The display unit of this axis (µm at its pitch circle needs its r_p). */
@@ -403,7 +404,7 @@ function renderHeader() {
 async function refreshAlerts(after) {
   await refreshAlertList(document.getElementById("alerts"), state.alertsAvailable,
     { serial, axis: axisName }, { after, onChange: refreshAfterWrite, unitFor: U, actions: jobActions,
-      onItems: (items) => { state.alerts = items; } });
+      silences: state.silences, onItems: (items) => { state.alerts = items; } });
 }
 
 /** Jobs and alerts fetched in parallel; the alerts are drawn once the jobs are known. */
@@ -684,6 +685,24 @@ function showNotFound(message) {
     html`<a href="/heads/${enc(serial)}">${serial}</a> · <a href="/">${t("head.back_to_fleet")}</a>`);
 }
 
+/** This axis's silences (its own and its head's): made, listed, ended; alerts redrawn after. */
+function mountSilencePanel(available) {
+  const section = document.getElementById("silences-section");
+  section.classList.toggle("hidden", !available.silences);
+  if (!available.silences) return;
+  let loaded = false;
+  mountSilences(document.getElementById("silences"), {
+    serial,
+    axes: [axisName],
+    fixedAxis: axisName,
+    onChange: (items) => {
+      state.silences = silenceMap(items);
+      if (loaded) refreshAlerts();
+      loaded = true;
+    },
+  })();
+}
+
 async function main() {
   document.title = `${serial} ${axisName} · Shimcast`;
   const loads = Promise.all([
@@ -717,6 +736,7 @@ async function main() {
     renderShim();
     renderDownloads(await features());
     loadCompareOptions(); // not awaited: the comparison list is not part of the first view
+    mountSilencePanel(await features()); // not awaited either
     await Promise.all([
       drawTrend(), drawFriction(), drawPositioning(), refreshJobsThenAlerts(),
       refreshSources(document.getElementById("sources-section"), serial, axisName),

@@ -11,10 +11,12 @@ import { t } from "./i18n.js";
 import { bindMakeJob, jobActions, jobsAvailable, loadJobs, renderJobs } from "./jobs.js";
 import { PLOT_CONFIG, afterPaint, bandXY, layout, plotlyReady } from "./plot.js";
 import { askForKey, initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
+import { mountSilences, silenceMap } from "./silences.js";
 
 const { serial } = shared;
 const state = {
   head: null, axes: {}, histories: {}, alerts: [], alertsAvailable: false, jobsAvailable: false, editing: null,
+  silences: new Map(), refreshSilences: null,
 };
 
 // [field, unit text, editable]; "angle" follows the unit switch.
@@ -224,7 +226,7 @@ async function loadAdjustments() {
 async function refreshAlerts(after) {
   await refreshAlertList(document.getElementById("alerts"), state.alertsAvailable,
     { serial }, { after, withAxis: true, onChange: refreshAll, unitFor: (a) => unitOf(a.axis),
-      actions: jobActions, onItems: (items) => { state.alerts = items; } });
+      actions: jobActions, silences: state.silences, onItems: (items) => { state.alerts = items; } });
 }
 
 /** Jobs and alerts fetched in parallel; the alerts are drawn once the jobs are known. */
@@ -276,6 +278,25 @@ function renderDownloads(available) {
   setHtml(el, links.length ? html`${t("exports.label")} ${downloadsHtml(links)}` : html``);
 }
 
+/** The silences panel (with the silences API): made, listed and ended here; the alerts are
+ *  redrawn after a change so their "silenced" markers follow. */
+function mountSilencePanel(available) {
+  const section = document.getElementById("silences-section");
+  section.classList.toggle("hidden", !available.silences);
+  if (!available.silences) return;
+  let loaded = false;
+  state.refreshSilences = mountSilences(document.getElementById("silences"), {
+    serial,
+    axes: Object.keys(state.axes).sort(),
+    onChange: (items) => {
+      state.silences = silenceMap(items);
+      if (loaded) refreshAlerts();
+      loaded = true;
+    },
+  });
+  state.refreshSilences();
+}
+
 /** No such head (or it failed to load): say so, and leave no panel on "Loading…". */
 function showNotFound(message) {
   showBanner(message);
@@ -309,6 +330,7 @@ async function main() {
     names.forEach((n, i) => { state.histories[n] = histories[i]; });
     renderDrive();
     renderDownloads(await features());
+    mountSilencePanel(await features());
     await Promise.all([...names.map(drawTrend), loadAdjustments()]);
   } catch (error) {
     showNotFound(error.status === 404 ? t("head.not_found", { serial })

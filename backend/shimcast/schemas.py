@@ -87,16 +87,21 @@ def _iso_text(value: object) -> object:
     raise ValueError("must be an ISO 8601 time with a zone")
 
 
-def _in_monitored_range(value: datetime) -> datetime:
+def _in_utc_range(value: datetime, ahead: timedelta, too_far: str) -> datetime:
+    """``value`` in UTC if it lies from ``EARLIEST`` to ``ahead`` past the server clock."""
     try:
         value = value.astimezone(UTC)
     except OverflowError:
         raise ValueError("lies outside the representable range") from None
     if value < EARLIEST:
         raise ValueError("lies before 2000-01-01")
-    if value - datetime.now(UTC) > FUTURE_TOLERANCE:
-        raise ValueError("lies more than a day in the future")
+    if value - datetime.now(UTC) > ahead:
+        raise ValueError(too_far)
     return value
+
+
+def _in_monitored_range(value: datetime) -> datetime:
+    return _in_utc_range(value, FUTURE_TOLERANCE, "lies more than a day in the future")
 
 
 PastTime = Annotated[AwareDatetime, BeforeValidator(_iso_text), AfterValidator(_in_monitored_range)]
@@ -108,15 +113,7 @@ PLAN_HORIZON = timedelta(days=10 * 366)
 
 
 def _in_plan_range(value: datetime) -> datetime:
-    try:
-        value = value.astimezone(UTC)
-    except OverflowError:
-        raise ValueError("lies outside the representable range") from None
-    if value < EARLIEST:
-        raise ValueError("lies before 2000-01-01")
-    if value - datetime.now(UTC) > PLAN_HORIZON:
-        raise ValueError("lies more than ten years ahead")
-    return value
+    return _in_utc_range(value, PLAN_HORIZON, "lies more than ten years ahead")
 
 
 PlanTime = Annotated[AwareDatetime, BeforeValidator(_iso_text), AfterValidator(_in_plan_range)]

@@ -126,19 +126,7 @@ def apply_findings(
             continue
         alert = open_alerts.get(rule)
         if finding.active and alert is None:
-            alert = Alert(
-                axis_id=axis.id,
-                rule=rule,
-                severity=rules.RULE_SEVERITY[rule],
-                status="firing",
-                summary=finding.summary,
-                details=finding.details,
-                started_at=now,
-                updated_at=now,
-            )
-            session.add(alert)
-            session.flush()
-            emit(session, axis, alert, "alert.firing", now)
+            _fire(session, axis, rule, finding, now)
         elif finding.active:
             if alert.details != finding.details or alert.summary != finding.summary:
                 alert.details = finding.details
@@ -146,6 +134,23 @@ def apply_findings(
                 alert.updated_at = now
         elif alert is not None:
             _resolve(session, axis, alert, finding.reason, now)
+
+
+def _fire(session: Session, axis: Axis, rule: str, finding: rules.Finding, now: datetime) -> None:
+    """A new firing alert for ``rule`` on ``axis``, with its ``alert.firing`` event."""
+    alert = Alert(
+        axis_id=axis.id,
+        rule=rule,
+        severity=rules.RULE_SEVERITY[rule],
+        status="firing",
+        summary=finding.summary,
+        details=finding.details,
+        started_at=now,
+        updated_at=now,
+    )
+    session.add(alert)
+    session.flush()
+    emit(session, axis, alert, "alert.firing", now)
 
 
 def _apply_family(
@@ -180,19 +185,7 @@ def _apply_family(
         return
     finding = findings[top]
     if alert is None:
-        alert = Alert(
-            axis_id=axis.id,
-            rule=top,
-            severity=rules.RULE_SEVERITY[top],
-            status="firing",
-            summary=finding.summary,
-            details=finding.details,
-            started_at=now,
-            updated_at=now,
-        )
-        session.add(alert)
-        session.flush()
-        emit(session, axis, alert, "alert.firing", now)
+        _fire(session, axis, top, finding, now)
         return
     rank = rules.ADJUSTMENT_FAMILY.index
     escalated = rank(top) > rank(alert.rule)

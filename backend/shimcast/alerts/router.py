@@ -57,7 +57,7 @@ def get_alerts(
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[AlertOut]:
-    total, items = service.list_alerts(
+    return service.list_alerts(
         session,
         status_filter=status,
         serial=serial,
@@ -67,7 +67,6 @@ def get_alerts(
         limit=limit,
         offset=offset,
     )
-    return Page(total=total, items=items)
 
 
 @router.get("/alerts/{alert_id}", dependencies=read)
@@ -105,8 +104,7 @@ def get_silences(
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[SilenceOut]:
-    total, items = service.list_silences(session, active, serial, limit, offset)
-    return Page(total=total, items=items)
+    return service.list_silences(session, active, serial, limit, offset)
 
 
 @router.delete("/silences/{silence_id}", dependencies=[Depends(require_scope("maintain"))])
@@ -172,8 +170,7 @@ def post_webhook(
 
 @router.get("/webhooks", dependencies=admin)
 def get_webhooks(session: SessionDep, limit: Limit = 100, offset: Offset = 0) -> Page[WebhookOut]:
-    total, rows = service.list_subscriptions(session, limit, offset)
-    return Page(total=total, items=[WebhookOut(**webhook_json(r)) for r in rows])
+    return service.list_subscriptions(session, limit, offset)
 
 
 @router.delete("/webhooks/{webhook_id}", status_code=204, dependencies=admin)
@@ -189,8 +186,7 @@ def get_deliveries(
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[DeliveryOut]:
-    total, items = service.list_deliveries(session, webhook_id, status, limit, offset)
-    return Page(total=total, items=items)
+    return service.list_deliveries(session, webhook_id, status, limit, offset)
 
 
 def _authorise_read(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:

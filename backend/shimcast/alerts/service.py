@@ -3,6 +3,7 @@ read the delivery log. Each command is one transaction, committed here."""
 
 import base64
 import os
+from datetime import datetime
 
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
@@ -17,10 +18,12 @@ from shimcast.alerts.models import (
     silence_covers,
 )
 from shimcast.alerts.outbox import emit, silence_queued
-from shimcast.alerts.schemas import alert_json
+from shimcast.alerts.schemas import alert_json, webhook_json
 from shimcast.database import utcnow
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.fleet.models import Axis, Head
+from shimcast.paging import page_of, where_given
+from shimcast.schemas import Page
 
 
 def _alert_query():
@@ -59,23 +62,17 @@ def list_alerts(
     rule: str | None,
     limit: int,
     offset: int,
-) -> tuple[int, list[dict]]:
-    query = _alert_query()
-    if status_filter:
-        query = query.where(Alert.status == status_filter)
-    if serial:
-        query = query.where(Head.serial == serial)
-    if axis:
-        query = query.where(Axis.name == axis)
-    if severity:
-        query = query.where(Alert.severity == severity)
-    if rule:
-        query = query.where(Alert.rule == rule)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.execute(
-        query.order_by(Alert.started_at.desc(), Alert.id.desc()).limit(limit).offset(offset)
-    ).all()
-    return total, _items(session, rows)
+) -> Page:
+    query = where_given(
+        _alert_query(),
+        (Alert.status, status_filter),
+        (Head.serial, serial),
+        (Axis.name, axis),
+        (Alert.severity, severity),
+        (Alert.rule, rule),
+    )
+    order = (Alert.started_at.desc(), Alert.id.desc())
+    return page_of(session, query, order, limit, offset, items=lambda rows: _items(session, rows))
 
 
 def get_alert(session: Session, alert_id: int) -> dict:
@@ -83,6 +80,18 @@ def get_alert(session: Session, alert_id: int) -> dict:
     if row is None:
         raise NotFound(f"no alert {alert_id}")
     return _items(session, [row])[0]
+
+
+def _mark_acknowledged(
+    session: Session, alert: Alert, who: str | None, note: str | None, now: datetime
+) -> None:
+    """firing → acknowledged, with its ``alert.acknowledged`` event."""
+    alert.status = "acknowledged"
+    alert.acknowledged_at = now
+    alert.acknowledged_by = who
+    alert.ack_note = note
+    alert.updated_at = now
+    emit(session, session.get(Axis, alert.axis_id), alert, "alert.acknowledged", now)
 
 
 def acknowledge(session: Session, alert_id: int, who: str | None, note: str | None) -> dict:
@@ -99,12 +108,7 @@ def acknowledge(session: Session, alert_id: int, who: str | None, note: str | No
         entry = {"at": now.isoformat(), "by": who, "note": note}
         alert.notes = [*(alert.notes or []), entry]  # a new list: JSON columns track assignment
     if alert.status == "firing":
-        alert.status = "acknowledged"
-        alert.acknowledged_at = now
-        alert.acknowledged_by = who
-        alert.ack_note = note
-        alert.updated_at = now
-        emit(session, session.get(Axis, alert.axis_id), alert, "alert.acknowledged", now)
+        _mark_acknowledged(session, alert, who, note, now)
     elif note:
         alert.updated_at = now
     if changed:
@@ -134,12 +138,7 @@ def acknowledge_many(session: Session, ids: list[int], who: str | None, note: st
         if alert.status != "firing":
             unchanged.append(alert_id)
             continue
-        alert.status = "acknowledged"
-        alert.acknowledged_at = now
-        alert.acknowledged_by = who
-        alert.ack_note = note
-        alert.updated_at = now
-        emit(session, session.get(Axis, alert.axis_id), alert, "alert.acknowledged", now)
+        _mark_acknowledged(session, alert, who, note, now)
         acknowledged.append(alert_id)
     session.commit()
     items = [get_alert(session, alert_id) for alert_id in wanted]
@@ -200,7 +199,7 @@ def create_silence(session: Session, body, who: str | None) -> dict:
 
 def list_silences(
     session: Session, active: bool | None, serial: str | None, limit: int, offset: int
-) -> tuple[int, list[dict]]:
+) -> Page:
     now = utcnow()
     query = select(AlertSilence, Head.serial).join(Head, AlertSilence.head_id == Head.id)
     is_active = AlertSilence.ended_at.is_(None) & (AlertSilence.expires_at > now)
@@ -208,18 +207,14 @@ def list_silences(
         query = query.where(is_active)
     elif active is False:
         query = query.where(~is_active)
-    if serial:
-        query = query.where(Head.serial == serial)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.execute(
-        query.order_by(AlertSilence.created_at.desc(), AlertSilence.id.desc())
-        .limit(limit)
-        .offset(offset)
-    ).all()
-    counts = _silenced_counts(session, [silence.id for silence, _ in rows])
-    return total, [
-        _silence_out(silence, serial, now, counts.get(silence.id, 0)) for silence, serial in rows
-    ]
+    query = where_given(query, (Head.serial, serial))
+
+    def items(rows) -> list[dict]:
+        counts = _silenced_counts(session, [silence.id for silence, _ in rows])
+        return [_silence_out(s, serial, now, counts.get(s.id, 0)) for s, serial in rows]
+
+    order = (AlertSilence.created_at.desc(), AlertSilence.id.desc())
+    return page_of(session, query, order, limit, offset, items=items)
 
 
 def end_silence(session: Session, silence_id: int) -> dict:
@@ -270,15 +265,11 @@ def create_subscription(
     return subscription
 
 
-def list_subscriptions(session: Session, limit: int, offset: int):
-    total = session.scalar(select(func.count(WebhookSubscription.id))) or 0
-    rows = session.scalars(
-        select(WebhookSubscription)
-        .order_by(WebhookSubscription.id.desc())
-        .limit(limit)
-        .offset(offset)
-    ).all()
-    return total, rows
+def list_subscriptions(session: Session, limit: int, offset: int) -> Page:
+    """The webhooks, newest first, as ``webhook_json`` items."""
+    query = select(WebhookSubscription)
+    order = (WebhookSubscription.id.desc(),)
+    return page_of(session, query, order, limit, offset, item=webhook_json, scalars=True)
 
 
 def get_subscription(session: Session, subscription_id: int) -> WebhookSubscription:
@@ -297,19 +288,16 @@ def delete_subscription(session: Session, subscription_id: int) -> None:
 
 def list_deliveries(
     session: Session, subscription_id: int, status_filter: str | None, limit: int, offset: int
-) -> tuple[int, list[dict]]:
+) -> Page:
     get_subscription(session, subscription_id)
     query = (
         select(WebhookDelivery, AlertEvent.type, AlertEvent.alert_id)
         .join(AlertEvent, WebhookDelivery.event_id == AlertEvent.id)
         .where(WebhookDelivery.subscription_id == subscription_id)
     )
-    if status_filter:
-        query = query.where(WebhookDelivery.status == status_filter)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.execute(
-        query.order_by(WebhookDelivery.id.desc()).limit(limit).offset(offset)
-    ).all()
+    query = where_given(query, (WebhookDelivery.status, status_filter))
+    page = page_of(session, query, (WebhookDelivery.id.desc(),), limit, offset)
+    rows = page.items
     attempts: dict[int, list[dict]] = {delivery.id: [] for delivery, _, _ in rows}
     if attempts:
         for attempt in session.scalars(
@@ -346,4 +334,4 @@ def list_deliveries(
         }
         for delivery, event_type, alert_id in rows
     ]
-    return total, items
+    return Page(total=page.total, items=items)

@@ -23,7 +23,6 @@ def get_audit(
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
     offset: Offset = 0,
 ) -> Page[AuditOut]:
-    total, rows = service.page(
+    return service.page(
         session, key_name=key_name, since=since, until=until, limit=limit, offset=offset
     )
-    return Page(total=total, items=[AuditOut.model_validate(r) for r in rows])

@@ -7,11 +7,14 @@ transaction, so a write is audited if and only if it was committed.
 
 from datetime import datetime
 
-from sqlalchemy import event, func, insert, select
+from sqlalchemy import event, insert, select
 from sqlalchemy.orm import Session, sessionmaker
 
 from shimcast.audit.models import AuditEntry
+from shimcast.audit.schemas import AuditOut
 from shimcast.database import AUDIT_INFO, utcnow
+from shimcast.paging import page_of
+from shimcast.schemas import Page
 
 
 def _audit_committed_write(session: Session) -> None:
@@ -38,7 +41,7 @@ def page(
     until: datetime | None,
     limit: int,
     offset: int,
-) -> tuple[int, list[AuditEntry]]:
+) -> Page:
     query = select(AuditEntry)
     if key_name is not None:
         query = query.where(AuditEntry.key_name == key_name)
@@ -46,8 +49,5 @@ def page(
         query = query.where(AuditEntry.at >= since)
     if until is not None:
         query = query.where(AuditEntry.at <= until)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.scalars(
-        query.order_by(AuditEntry.at.desc(), AuditEntry.id.desc()).limit(limit).offset(offset)
-    ).all()
-    return total, list(rows)
+    order = (AuditEntry.at.desc(), AuditEntry.id.desc())
+    return page_of(session, query, order, limit, offset, item=AuditOut.model_validate, scalars=True)

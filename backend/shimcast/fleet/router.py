@@ -44,7 +44,7 @@ def list_heads(
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[HeadOut]:
-    total, items = service.list_heads(
+    return service.list_heads(
         session,
         site=site,
         status_filter=status,
@@ -54,7 +54,6 @@ def list_heads(
         offset=offset,
         settings=settings,
     )
-    return Page(total=total, items=items)
 
 
 @router.get("/{serial}", dependencies=[Depends(require_scope("read"))])

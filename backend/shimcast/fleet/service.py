@@ -16,6 +16,7 @@ from shimcast.estimates.models import AxisEstimate
 from shimcast.estimates.summary import SUMMARY_FIELDS, EstimateSummary, summary_of
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
+from shimcast.schemas import Page
 
 SUMMARY = frozenset(SUMMARY_FIELDS)
 
@@ -294,12 +295,12 @@ def list_heads(
     limit: int,
     offset: int,
     settings: Settings,
-) -> tuple[int, list[dict]]:
+) -> Page:
     ids = _head_filter(select(Head.id), site, q)
     if status_filter is None and stale is None:
         total = session.scalar(_head_filter(select(func.count(Head.id)), site, q)) or 0
         page = ids.order_by(Head.serial).limit(limit).offset(offset).subquery()
-        return total, _summaries(session, select(page.c.id), settings)
+        return Page(total=total, items=_summaries(session, select(page.c.id), settings))
     # Status and staleness are derived from the axes, so filter on the derived values.
     views = [
         v
@@ -307,4 +308,4 @@ def list_heads(
         if (status_filter is None or v["status"] == status_filter)
         and (stale is None or v["stale"] == stale)
     ]
-    return len(views), views[offset : offset + limit]
+    return Page(total=len(views), items=views[offset : offset + limit])

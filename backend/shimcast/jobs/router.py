@@ -47,7 +47,7 @@ def get_jobs(
     offset: Offset = 0,
 ) -> Page[JobOut]:
     """Jobs, latest planned first."""
-    total, items = service.list_jobs(
+    return service.list_jobs(
         session,
         status_filter=status,
         site=site,
@@ -56,7 +56,6 @@ def get_jobs(
         limit=limit,
         offset=offset,
     )
-    return Page(total=total, items=items)
 
 
 @router.get(
@@ -83,9 +82,9 @@ def get_jobs_calendar(
     """Open jobs as an iCalendar feed (scope read; with public read no key is needed)."""
     raw_key = key if key is not None else (credentials.credentials if credentials else None)
     authorise(request, raw_key, "read", session)
-    _, jobs = service.list_jobs(
+    jobs = service.list_jobs(
         session, status_filter="open", site=site, serial=serial, axis=None, limit=10_000, offset=0
-    )
+    ).items
     body = jobs_calendar(
         jobs, settings.public_base_url, timedelta(minutes=settings.job_duration_min), utcnow()
     )

@@ -4,7 +4,7 @@ answers are resolved, in one transaction (``pipeline.ingest_adjustment``)."""
 
 from datetime import datetime
 
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from shimcast import pipeline
@@ -18,6 +18,8 @@ from shimcast.fleet.models import Axis, Head
 from shimcast.jobs.models import MaintenanceJob
 from shimcast.jobs.schemas import JobIn, JobPatch
 from shimcast.measurements.schemas import AdjustmentIn
+from shimcast.paging import page_of, where_given
+from shimcast.schemas import Page
 
 
 def recommendation_snapshot(session: Session, axis: Axis, now: datetime) -> dict:
@@ -107,23 +109,16 @@ def list_jobs(
     axis: str | None,
     limit: int,
     offset: int,
-) -> tuple[int, list[dict]]:
-    query = _query()
-    if status_filter:
-        query = query.where(MaintenanceJob.status == status_filter)
-    if site:
-        query = query.where(Head.site == site)
-    if serial:
-        query = query.where(Head.serial == serial)
-    if axis:
-        query = query.where(Axis.name == axis)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.execute(
-        query.order_by(MaintenanceJob.planned_for.desc(), MaintenanceJob.id.desc())
-        .limit(limit)
-        .offset(offset)
-    ).all()
-    return total, [_out(*row) for row in rows]
+) -> Page:
+    query = where_given(
+        _query(),
+        (MaintenanceJob.status, status_filter),
+        (Head.site, site),
+        (Head.serial, serial),
+        (Axis.name, axis),
+    )
+    order = (MaintenanceJob.planned_for.desc(), MaintenanceJob.id.desc())
+    return page_of(session, query, order, limit, offset, item=lambda row: _out(*row))
 
 
 def open_jobs_of_axis(session: Session, axis: Axis) -> list[dict]:

@@ -31,6 +31,7 @@ from shimcast.measurements.models import (
 )
 from shimcast.measurements.schemas import AdjustmentIn, BacklashIn
 from shimcast.observability import metrics
+from shimcast.paging import page_of
 from shimcast.schemas import Offset, Page, PastTime
 
 
@@ -59,13 +60,8 @@ def page(session: Session, model, axis: Axis, window: ListWindow) -> Page:
         query = query.where(time_column >= window.since)
     if window.until is not None:
         query = query.where(time_column <= window.until)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.scalars(
-        query.order_by(time_column.desc(), model.id.desc())
-        .limit(window.limit)
-        .offset(window.offset)
-    ).all()
-    return Page(total=total, items=rows)
+    order = (time_column.desc(), model.id.desc())
+    return page_of(session, query, order, window.limit, window.offset, scalars=True)
 
 
 def _insert_skipping_duplicates(session: Session):
@@ -225,21 +221,20 @@ def current_page(session: Session, axis: Axis, window: ListWindow) -> Page:
         query = query.where(columns.t_s >= window.since.timestamp())
     if window.until is not None:
         query = query.where(columns.t_s <= window.until.timestamp())
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.execute(
-        query.order_by(columns.t_s.desc()).limit(window.limit).offset(window.offset)
-    ).all()
-    items = [
-        {
-            "t": datetime.fromtimestamp(t_s, UTC),
-            "current_a": current_a,
-            "position_deg": position_deg,
-            "velocity_deg_s": velocity_deg_s,
-            "load_pct": load_pct,
-        }
-        for t_s, current_a, position_deg, velocity_deg_s, load_pct in rows
-    ]
-    return Page(total=total, items=items)
+    return page_of(
+        session, query, (columns.t_s.desc(),), window.limit, window.offset, item=_sample_out
+    )
+
+
+def _sample_out(row) -> dict:
+    t_s, current_a, position_deg, velocity_deg_s, load_pct = row
+    return {
+        "t": datetime.fromtimestamp(t_s, UTC),
+        "current_a": current_a,
+        "position_deg": position_deg,
+        "velocity_deg_s": velocity_deg_s,
+        "load_pct": load_pct,
+    }
 
 
 DEFAULT_CURRENT_WINDOW_S = 7 * 86_400.0

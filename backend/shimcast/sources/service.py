@@ -10,7 +10,7 @@ import logging
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 
-from sqlalchemy import func, select
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from shimcast import pipeline
@@ -20,6 +20,7 @@ from shimcast.fleet.models import Axis, Head
 from shimcast.measurements import service as measurements
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.measurements.schemas import BacklashIn
+from shimcast.paging import page_of
 from shimcast.schemas import Page
 from shimcast.sources.models import Source, SourceGap
 from shimcast.sources.schemas import SourceIn, SourcePatch, _check_url
@@ -100,11 +101,8 @@ def list_sources(
         query = query.where(Head.serial == serial)
     if kind is not None:
         query = query.where(Source.kind == kind)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.execute(
-        query.order_by(Source.created_at.desc(), Source.id.desc()).limit(limit).offset(offset)
-    ).all()
-    return Page(total=total, items=[source_view(source, serial) for source, serial in rows])
+    order = (Source.created_at.desc(), Source.id.desc())
+    return page_of(session, query, order, limit, offset, item=lambda row: source_view(*row))
 
 
 def patch_source(session: Session, source_id: int, body: SourcePatch) -> dict:
@@ -139,13 +137,8 @@ def delete_source(session: Session, source_id: int) -> None:
 def gaps_page(session: Session, source_id: int, limit: int, offset: int) -> Page:
     get_source(session, source_id)
     query = select(SourceGap).where(SourceGap.source_id == source_id)
-    total = session.scalar(select(func.count()).select_from(query.subquery())) or 0
-    rows = session.scalars(
-        query.order_by(SourceGap.detected_at.desc(), SourceGap.id.desc())
-        .limit(limit)
-        .offset(offset)
-    ).all()
-    return Page(total=total, items=rows)
+    order = (SourceGap.detected_at.desc(), SourceGap.id.desc())
+    return page_of(session, query, order, limit, offset, scalars=True)
 
 
 # --- what a running connector records -----------------------------------------------------

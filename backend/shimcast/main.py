@@ -26,6 +26,7 @@ from shimcast.fleet.router import router as fleet_router
 from shimcast.guard import RequestGuard
 from shimcast.idempotency.middleware import IdempotencyMiddleware
 from shimcast.jobs.router import router as jobs_router
+from shimcast.measurements.router import fleet_router as fleet_backlash_router
 from shimcast.measurements.router import router as measurements_router
 from shimcast.observability.metrics import (
     install_commit_counts,
@@ -91,6 +92,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     routers = (
         fleet_router,
         measurements_router,
+        fleet_backlash_router,
         estimates_router,
         alerts_router,
         jobs_router,

@@ -22,7 +22,7 @@ from sqlalchemy.orm import Session
 from shimcast.alerts import lifecycle, rules
 from shimcast.core.estimation import FilterParams
 from shimcast.estimates import service as estimates
-from shimcast.estimates.evidence import AxisEvidence
+from shimcast.estimates.evidence import evidence_for
 from shimcast.estimates.summary import EstimateSummary
 from shimcast.fleet import service as fleet
 from shimcast.fleet.models import Axis
@@ -31,13 +31,29 @@ from shimcast.measurements import service as measurements
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.measurements.models import PositioningRun, ShimAdjustment
 from shimcast.measurements.schemas import AdjustmentIn, BacklashIn
+from shimcast.measurements.service import BacklashGroup
 
 
 def _judge(
     session: Session, axis: Axis, summary: EstimateSummary, *, with_friction: bool | None = None
 ) -> None:
-    evidence = AxisEvidence(session, axis)
-    lifecycle.judge(session, axis, summary, evidence, with_friction=with_friction)
+    _judge_many(session, [(axis, summary)], with_friction=with_friction)
+
+
+def _judge_many(
+    session: Session,
+    judged: list[tuple[Axis, EstimateSummary]],
+    *,
+    with_friction: bool | None = None,
+) -> None:
+    # The judge asks for the last adjustment when a summary has a step or friction is judged.
+    asks = [summary.last_step_at is not None or bool(with_friction) for _, summary in judged]
+    evidences = evidence_for(session, [axis for axis, _ in judged], asks)
+    lifecycle.judge_many(
+        session,
+        [(axis, summary, ev) for (axis, summary), ev in zip(judged, evidences, strict=True)],
+        with_friction=with_friction,
+    )
 
 
 class BacklashIngested(NamedTuple):
@@ -57,15 +73,29 @@ def ingest_backlash(
     spreads: list[float | None] | None = None,
 ) -> BacklashIngested:
     """Store readings (a known ``key`` is a duplicate), estimate, judge; the caller commits."""
-    stored = measurements.add_backlash(session, axis, rows, spreads)
-    if not stored.rows:  # duplicates only: the estimate did not change, nothing to judge
-        return BacklashIngested(0, stored.duplicates, [], [])
-    estimate, verdicts = estimates.ingest_readings(session, axis, stored.rows)
-    _judge(session, axis, estimate)
-    pairs = list(zip(stored.batch_index, verdicts, strict=True))
+    return ingest_backlash_groups(session, [BacklashGroup(axis, rows, spreads)])
+
+
+def ingest_backlash_groups(session: Session, groups: list[BacklashGroup]) -> BacklashIngested:
+    """``ingest_backlash`` for a batch over many axes, stage by stage for the whole batch: one
+    INSERT of every row, one statement locking the estimate rows, each axis's filter stepped
+    from its stored state, one judgement pass; the caller commits. Indices are the groups'
+    ``batch_index`` (default: positions in the group)."""
+    stored = measurements.add_backlash_groups(session, groups)
+    fresh = [(g.axis, s) for g, s in zip(groups, stored, strict=True) if s.rows]
+    duplicates = sum(s.duplicates for s in stored)
+    if not fresh:  # duplicates only: the estimates did not change, nothing to judge
+        return BacklashIngested(0, duplicates, [], [])
+    estimated = estimates.ingest_readings_many(session, [(axis, s.rows) for axis, s in fresh])
+    _judge_many(session, [(axis, e[0]) for (axis, _), e in zip(fresh, estimated, strict=True)])
+    pairs = [
+        (i, verdict)
+        for (_, s), (_, verdicts) in zip(fresh, estimated, strict=True)
+        for i, verdict in zip(s.batch_index, verdicts, strict=True)
+    ]
     return BacklashIngested(
-        len(stored.rows),
-        stored.duplicates,
+        len(pairs),
+        duplicates,
         sorted(i for i, v in pairs if v == "suspect"),
         sorted(i for i, v in pairs if v == "outlier"),
     )
@@ -84,6 +114,13 @@ def add_backlash(
 ) -> BacklashIngested:
     """``ingest_backlash`` in a transaction of its own."""
     ingested = ingest_backlash(session, axis, rows, spreads)
+    session.commit()
+    return ingested
+
+
+def add_backlash_groups(session: Session, groups: list[BacklashGroup]) -> BacklashIngested:
+    """``ingest_backlash_groups`` in a transaction of its own (``POST /api/v1/backlash``)."""
+    ingested = ingest_backlash_groups(session, groups)
     session.commit()
     return ingested
 

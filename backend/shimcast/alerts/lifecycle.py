@@ -6,6 +6,7 @@ It reads the ``EstimateSummary`` the estimate stage produced, the open alerts, a
 ``AxisEvidence`` only for what a rule needs (last adjustment, cadence, friction rise).
 """
 
+from collections.abc import Sequence
 from datetime import datetime
 from typing import Protocol
 
@@ -49,10 +50,20 @@ def thresholds_for(settings: Settings, site: str | None) -> rules.Thresholds:
 
 
 def _open_alerts(session: Session, axis_id: int) -> dict[str, Alert]:
+    return _open_alerts_of(session, [axis_id]).get(axis_id, {})
+
+
+def _open_alerts_of(session: Session, axis_ids: Sequence[int]) -> dict[int, dict[str, Alert]]:
+    """The open alerts of many axes in one query, by axis and rule."""
+    by_axis: dict[int, dict[str, Alert]] = {}
     rows = session.scalars(
-        select(Alert).where(Alert.axis_id == axis_id, Alert.status.in_(OPEN_STATUSES))
+        select(Alert).where(
+            Alert.axis_id.in_(sorted(set(axis_ids))), Alert.status.in_(OPEN_STATUSES)
+        )
     )
-    return {alert.rule: alert for alert in rows}
+    for alert in rows:
+        by_axis.setdefault(alert.axis_id, {})[alert.rule] = alert
+    return by_axis
 
 
 def _friction_facts(rise: estimation.FrictionRise | None) -> rules.FrictionRiseFacts | None:
@@ -82,10 +93,40 @@ def judge(
     ``with_friction`` None: evaluate over_preload only to resolve an open one (it reads the
     daily friction track); True: always (the current-ingest path and the refresh timer).
     """
+    judge_many(session, [(axis, summary, evidence)], with_friction=with_friction, now=now)
+
+
+def judge_many(
+    session: Session,
+    judged: Sequence[tuple[Axis, EstimateSummary, Evidence]],
+    *,
+    with_friction: bool | None = None,
+    now: datetime | None = None,
+) -> None:
+    """``judge`` for many axes of one transaction: the settings and every axis's open alerts
+    are read once (one query), then each axis is judged as ``judge`` does."""
+    if not judged:
+        return
     now = now or utcnow()
     settings = settings_of(session)
+    open_of = _open_alerts_of(session, [axis.id for axis, _, _ in judged])
+    for axis, summary, evidence in judged:
+        _judge_axis(
+            session, axis, summary, evidence, open_of.get(axis.id, {}), settings, with_friction, now
+        )
+
+
+def _judge_axis(
+    session: Session,
+    axis: Axis,
+    summary: EstimateSummary,
+    evidence: Evidence,
+    open_alerts: dict[str, Alert],
+    settings: Settings,
+    with_friction: bool | None,
+    now: datetime,
+) -> None:
     head = axis.head
-    open_alerts = _open_alerts(session, axis.id)
     facts = rules.AxisFacts(
         label=f"{head.serial} {axis.name}", limit_deg=axis.backlash_limit_deg, summary=summary
     )

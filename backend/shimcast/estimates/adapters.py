@@ -61,10 +61,12 @@ def current_params(session: Session) -> estimation.FilterParams:
     return estimation.FilterParams.from_dict(tuning.params)
 
 
-def axis_params(session: Session, axis: Axis) -> estimation.FilterParams:
-    """The fleet's parameters with the growth prior of this axis's drive type (same lead and
-    wheel teeth): empirical Bayes over the other axes' stored growth estimates
-    (``estimation.fleet_growth_prior``)."""
+def axis_params(
+    session: Session, axis: Axis, fleet: estimation.FilterParams | None = None
+) -> estimation.FilterParams:
+    """The fleet's parameters (``fleet``, read by ``current_params`` if not given) with the
+    growth prior of this axis's drive type (same lead and wheel teeth): empirical Bayes over the
+    other axes' stored growth estimates (``estimation.fleet_growth_prior``)."""
     growths = session.scalars(
         select(AxisEstimate.growth_deg_per_day)
         .join(Axis, Axis.id == AxisEstimate.axis_id)
@@ -76,7 +78,7 @@ def axis_params(session: Session, axis: Axis) -> estimation.FilterParams:
             AxisEstimate.n_readings >= 5,
         )
     ).all()
-    return estimation.fleet_growth_prior(growths, current_params(session))
+    return estimation.fleet_growth_prior(growths, fleet or current_params(session))
 
 
 def stored_state(row: AxisEstimate | None) -> estimation.AxisFilterState | None:

@@ -6,10 +6,11 @@ rules never read raw ingest rows themselves.
 """
 
 import statistics
+from collections.abc import Sequence
 from datetime import datetime
 from functools import cached_property
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from shimcast.core import estimation
@@ -63,3 +64,25 @@ class AxisEvidence:
         if track is None:
             return None
         return estimation.friction_rise_after(track, to_day(adjusted_at), window_days)
+
+
+def evidence_for(
+    session: Session, axes: Sequence[Axis], prefetch: Sequence[bool] | None = None
+) -> list[AxisEvidence]:
+    """``AxisEvidence`` for many axes; the last adjustments of those marked in ``prefetch``
+    (the judge will ask: e.g. their summary has a step) are read in one grouped query, the
+    rest stays lazy, per axis."""
+    evidences = [AxisEvidence(session, axis) for axis in axes]
+    wanted = [e for e, want in zip(evidences, prefetch or [], strict=False) if want]
+    if len(wanted) < 2:  # one axis: its own lazy query is as cheap
+        return evidences
+    last = dict(
+        session.execute(
+            select(ShimAdjustment.axis_id, func.max(ShimAdjustment.performed_at))
+            .where(ShimAdjustment.axis_id.in_(sorted({e.axis.id for e in wanted})))
+            .group_by(ShimAdjustment.axis_id)
+        ).all()
+    )
+    for evidence in wanted:  # fills the cached_property as its first call would
+        evidence.__dict__["last_adjustment_at"] = last.get(evidence.axis.id)
+    return evidences

@@ -40,11 +40,29 @@ def estimate_row(session: Session, axis: Axis) -> AxisEstimate:
     replay, the alert judge): each continues from the state the other committed instead of
     overwriting it. SQLite has one writer at a time anyway.
     """
-    row = session.get(AxisEstimate, axis.id, with_for_update=True)
-    if row is None:
-        row = AxisEstimate(axis_id=axis.id, n_readings=0, status="unknown")
-        session.add(row)
-    return row
+    return estimate_rows(session, [axis])[axis.id]
+
+
+def estimate_rows(session: Session, axes: Sequence[Axis]) -> dict[int, AxisEstimate]:
+    """``estimate_row`` for many axes in one statement, locked in axis-id order (so two batches
+    over overlapping axes wait for each other instead of deadlocking), read afresh after the
+    lock so each writer continues from the state the one before it committed."""
+    ids = sorted({axis.id for axis in axes})
+    rows = {
+        row.axis_id: row
+        for row in session.scalars(
+            select(AxisEstimate)
+            .where(AxisEstimate.axis_id.in_(ids))
+            .order_by(AxisEstimate.axis_id)
+            .with_for_update()
+            .execution_options(populate_existing=True)
+        )
+    }
+    for axis_id in ids:
+        if axis_id not in rows:
+            rows[axis_id] = AxisEstimate(axis_id=axis_id, n_readings=0, status="unknown")
+            session.add(rows[axis_id])
+    return rows
 
 
 def summarise(
@@ -104,23 +122,38 @@ def rerun_axis(
     session: Session, axis: Axis, params: estimation.FilterParams | None = None
 ) -> EstimateSummary:
     """Replay the axis from its first reading and refresh its stored summary."""
-    return _rerun(session, axis, params)[0]
+    return _rerun(session, axis, estimate_row(session, axis), params)[0]
+
+
+def replay(
+    axis: Axis,
+    readings_rows: Sequence[BacklashMeasurement],
+    adjustment_rows: Sequence[ShimAdjustment],
+    params: estimation.FilterParams,
+) -> tuple[estimation.AxisFilterState | None, list[estimation.Reading], list[str]]:
+    """The filter over an axis's whole history (rows oldest first): the state, the readings and
+    their verdicts. Pure given the rows: a bulk loader that holds the rows in memory gets the
+    state ``rerun_axis`` would store."""
+    readings = [to_reading(r) for r in readings_rows]
+    state, verdicts = estimation.reading_verdicts(
+        readings, params, None, [to_adjustment(axis, a) for a in adjustment_rows]
+    )
+    return state, readings, verdicts
 
 
 def _rerun(
     session: Session,
     axis: Axis,
+    row: AxisEstimate,
     params: estimation.FilterParams | None = None,
     of: Sequence[estimation.Reading] = (),
 ) -> tuple[EstimateSummary, list[str]]:
-    """``rerun_axis`` and the verdicts of the readings ``of`` (matched by time, value, method)."""
+    """``rerun_axis`` on its locked ``row`` and the verdicts of the readings ``of`` (matched by
+    time, value, method). The row is locked first: no reading may commit between read and
+    write."""
     params = params or axis_params(session, axis)
-    row = estimate_row(session, axis)  # lock first: no reading may commit between read and write
     readings_rows, adjustment_rows = axis_events(session, axis)
-    readings = [to_reading(r) for r in readings_rows]
-    state, verdicts = estimation.reading_verdicts(
-        readings, params, None, [to_adjustment(axis, a) for a in adjustment_rows]
-    )
+    state, readings, verdicts = replay(axis, readings_rows, adjustment_rows, params)
     row.last_measured_at = readings_rows[-1].measured_at if readings_rows else None
     by_reading = dict(zip(readings, verdicts, strict=True))
     return _write_summary(row, axis, state, params), [by_reading.get(r, "used") for r in of]
@@ -133,22 +166,41 @@ def ingest_readings(
 
     Returns the summary and what the filter made of each row, aligned with ``rows``: "used",
     "suspect" (gated, awaiting confirmation) or "outlier" (``estimation.reading_verdicts``)."""
-    if not rows:
-        return current_summary(session, axis), []
-    with metrics.FILTER_UPDATE_SECONDS.time():
-        return _ingest_readings(session, axis, rows)
+    return ingest_readings_many(session, [(axis, rows)])[0]
+
+
+def ingest_readings_many(
+    session: Session, batches: Sequence[tuple[Axis, Sequence[BacklashMeasurement]]]
+) -> list[tuple[EstimateSummary, list[str]]]:
+    """``ingest_readings`` for many axes in one transaction: their estimate rows locked in one
+    statement, the fleet's parameters read once; each axis then costs one filter step per
+    reading from its stored state, and its forecast. Aligned with ``batches``."""
+    rows = estimate_rows(session, [axis for axis, _ in batches])
+    params = current_params(session)
+    out = []
+    for axis, stored in batches:
+        estimate = rows[axis.id]
+        if not stored:
+            out.append((summary_of(estimate), []))
+            continue
+        with metrics.FILTER_UPDATE_SECONDS.time():
+            out.append(_ingest_readings(session, axis, stored, estimate, params))
+    return out
 
 
 def _ingest_readings(
-    session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]
+    session: Session,
+    axis: Axis,
+    rows: Sequence[BacklashMeasurement],
+    estimate: AxisEstimate,
+    fleet_params: estimation.FilterParams,
 ) -> tuple[EstimateSummary, list[str]]:
-    estimate = estimate_row(session, axis)
     state = stored_state(estimate)
     readings = [to_reading(r) for r in rows]
     if state is not None and min(r.t_day for r in readings) < state.t_day:
-        return _rerun(session, axis, None, readings)
+        return _rerun(session, axis, estimate, None, readings)
     # The fleet prior only matters for an axis's first reading: skip its query otherwise.
-    params = axis_params(session, axis) if state is None else current_params(session)
+    params = axis_params(session, axis, fleet_params) if state is None else fleet_params
     state, verdicts = estimation.reading_verdicts(readings, params, state)
     newest = max(r.measured_at for r in rows)
     if estimate.last_measured_at is None or newest > estimate.last_measured_at:
@@ -162,7 +214,7 @@ def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> Esti
     state = stored_state(estimate)
     adjustment = to_adjustment(axis, row)
     if state is not None and adjustment.t_day < state.t_day:
-        return rerun_axis(session, axis)
+        return _rerun(session, axis, estimate)[0]
     state = estimation.apply_adjustment(state, adjustment, params)
     return _write_summary(estimate, axis, state, params)
 

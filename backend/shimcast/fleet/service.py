@@ -5,7 +5,7 @@ from datetime import UTC, datetime, timedelta
 
 from sqlalchemy import Select, func, or_, select
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session, contains_eager, selectinload
 
 from shimcast.alerts.models import OPEN_STATUSES, Alert
 from shimcast.config import Settings
@@ -113,6 +113,17 @@ def get_axis(session: Session, serial: str, axis_name: str) -> Axis:
         get_head(session, serial)  # 404 for the head first, when it is the head that is missing
         raise NotFound(f"head {serial!r} has no axis {axis_name!r}")
     return axis
+
+
+def axes_by_serial(session: Session, serials: Sequence[str]) -> dict[tuple[str, str], Axis]:
+    """The axes of many heads in one query, by (serial, axis name), each with its head loaded."""
+    rows = session.scalars(
+        select(Axis)
+        .join(Axis.head)
+        .where(Head.serial.in_(sorted(set(serials))))
+        .options(contains_eager(Axis.head))
+    )
+    return {(axis.head.serial, axis.name): axis for axis in rows}
 
 
 def patch_head(session: Session, serial: str, body: HeadPatch) -> Head:

@@ -16,6 +16,7 @@ from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
 from shimcast.database import SessionDep
 from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.dependencies import AxisDep
+from shimcast.fleet.service import axes_by_serial
 from shimcast.guard import body_limit
 from shimcast.measurements import service
 from shimcast.measurements.bulk import (
@@ -31,6 +32,7 @@ from shimcast.measurements.schemas import (
     AdjustmentOut,
     BacklashAccepted,
     BacklashBatch,
+    BacklashIn,
     BacklashOut,
     CurrentAccepted,
     CurrentBatchDoc,
@@ -38,9 +40,11 @@ from shimcast.measurements.schemas import (
     CurrentSeries,
     EncoderSamplesAccepted,
     EncoderSamplesDoc,
+    FleetBacklashBatch,
     PositioningIn,
     PositioningOut,
 )
+from shimcast.measurements.service import BacklashGroup
 from shimcast.schemas import Page, PastTime
 
 router = APIRouter(prefix="/api/v1/heads/{serial}/axes/{axis}", tags=["measurements"])
@@ -68,6 +72,42 @@ def current_body_limit(settings) -> int:
 @body_limit(MAX_BACKLASH_ROWS * BACKLASH_BYTES_PER_ROW)
 def post_backlash(axis: AxisDep, body: BacklashBatch, session: SessionDep) -> BacklashAccepted:
     return BacklashAccepted(**pipeline.add_backlash(session, axis, body.measurements)._asdict())
+
+
+fleet_router = APIRouter(prefix="/api/v1/backlash", tags=["measurements"])
+
+
+@fleet_router.post("", status_code=201, dependencies=ingest)
+@body_limit(MAX_BACKLASH_ROWS * BACKLASH_BYTES_PER_ROW)
+def post_fleet_backlash(body: FleetBacklashBatch, session: SessionDep) -> BacklashAccepted:
+    """Readings of many axes in one batch (a plant's campaign, a gateway's day): stored,
+    estimated and judged in one transaction, as ``POST …/axes/{axis}/backlash`` does for one
+    axis. A row naming a head or axis that does not exist is a 422 and nothing is stored."""
+    rows = body.measurements
+    axes = axes_by_serial(session, [row.serial for row in rows])
+    known_heads = {serial for serial, _ in axes}
+    problems = [
+        problem(
+            ["body", "measurements", i, "axis"], f"head {row.serial!r} has no axis {row.axis!r}"
+        )
+        if row.serial in known_heads
+        else problem(["body", "measurements", i, "serial"], f"no head with serial {row.serial!r}")
+        for i, row in enumerate(rows)
+        if (row.serial, row.axis) not in axes
+    ]
+    if problems:
+        raise Unprocessable(problems)
+    groups: dict[tuple[str, str], BacklashGroup] = {}
+    for i, row in enumerate(rows):
+        group = groups.setdefault(
+            (row.serial, row.axis), BacklashGroup(axes[row.serial, row.axis], [], [], [])
+        )
+        group.rows.append(BacklashIn.model_validate(row.model_dump(exclude={"serial", "axis"})))
+        group.spreads.append(None)
+        group.batch_index.append(i)
+    return BacklashAccepted(
+        **pipeline.add_backlash_groups(session, list(groups.values()))._asdict()
+    )
 
 
 @router.get("/backlash", dependencies=read)

@@ -35,6 +35,19 @@ class BacklashBatch(StrictModel):
     measurements: Annotated[list[BacklashIn], Field(min_length=1, max_length=MAX_BACKLASH_ROWS)]
 
 
+class FleetBacklashIn(BacklashIn):
+    """A reading of any axis of the fleet, named by its head's serial and the axis."""
+
+    serial: Annotated[str, StringConstraints(min_length=1, max_length=64)]
+    axis: Annotated[str, StringConstraints(min_length=1, max_length=8)]
+
+
+class FleetBacklashBatch(StrictModel):
+    measurements: Annotated[
+        list[FleetBacklashIn], Field(min_length=1, max_length=MAX_BACKLASH_ROWS)
+    ]
+
+
 class BacklashAccepted(OutModel):
     accepted: int
     duplicates: int

@@ -81,14 +81,28 @@ class StoredBacklash(NamedTuple):
     batch_index: list[int]  # each stored row's position in the posted batch
 
 
+class BacklashGroup(NamedTuple):
+    """One axis's part of a batch: its rows and their positions in the posted batch."""
+
+    axis: Axis
+    rows: list[BacklashIn]
+    spreads: list[float | None] | None = None  # robust spread of aggregated readings
+    batch_index: list[int] | None = None  # default: 0, 1, … (the axis's own batch)
+
+
 def add_backlash(
     session: Session,
     axis: Axis,
     rows: list[BacklashIn],
     spreads: list[float | None] | None = None,
 ) -> StoredBacklash:
-    """Store readings, skipping duplicates: the readings stored, how many were duplicates and
-    where the stored ones were in the batch.
+    """``add_backlash_groups`` for one axis."""
+    return add_backlash_groups(session, [BacklashGroup(axis, rows, spreads)])[0]
+
+
+def add_backlash_groups(session: Session, groups: list[BacklashGroup]) -> list[StoredBacklash]:
+    """Store readings of one or many axes in one statement, skipping duplicates: per group the
+    readings stored, how many were duplicates and where the stored ones were in the batch.
 
     A duplicate repeats a stored (or earlier in the batch) idempotency ``key`` or natural key
     (axis, ``measured_at``, ``method``). The database decides (unique constraints, ON CONFLICT
@@ -98,32 +112,47 @@ def add_backlash(
     """
     now = utcnow()
     values: list[dict] = []
-    keys_in_batch: set[str] = set()
-    index_of: dict[int, int] = {}
-    natural_in_batch: set[tuple] = set()
-    for i, (row, spread) in enumerate(zip(rows, spreads or [None] * len(rows), strict=True)):
-        natural = (row.measured_at, row.method)
-        if natural in natural_in_batch or (row.key is not None and row.key in keys_in_batch):
-            continue
-        natural_in_batch.add(natural)
-        if row.key is not None:
-            keys_in_batch.add(row.key)
-        value = {**row.model_dump(), "axis_id": axis.id, "spread_deg": spread, "created_at": now}
-        index_of[id(value)] = i
-        values.append(value)
-    fresh: list[dict] = []
+    origin: list[tuple[int, int]] = []  # (group, position in the batch) of each value
+    for g, group in enumerate(groups):
+        keys_in_batch: set[str] = set()
+        natural_in_batch: set[tuple] = set()
+        spreads = group.spreads or [None] * len(group.rows)
+        positions = group.batch_index or range(len(group.rows))
+        for i, row, spread in zip(positions, group.rows, spreads, strict=True):
+            natural = (row.measured_at, row.method)
+            if natural in natural_in_batch or (row.key is not None and row.key in keys_in_batch):
+                continue
+            natural_in_batch.add(natural)
+            if row.key is not None:
+                keys_in_batch.add(row.key)
+            values.append(
+                {
+                    **row.model_dump(),
+                    "axis_id": group.axis.id,
+                    "spread_deg": spread,
+                    "created_at": now,
+                }
+            )
+            origin.append((g, i))
+    stored_keys: set[tuple] = set()
     if values:
         statement = _insert_skipping_duplicates(session).returning(
-            BacklashMeasurement.measured_at, BacklashMeasurement.method
+            BacklashMeasurement.axis_id, BacklashMeasurement.measured_at, BacklashMeasurement.method
         )
-        stored = {tuple(row) for row in session.execute(statement, values)}
-        fresh = [v for v in values if (v["measured_at"], v["method"]) in stored]
-    metrics.count_on_commit(session, metrics.READINGS_INGESTED, len(fresh))
-    return StoredBacklash(
-        [BacklashMeasurement(**v) for v in fresh],
-        len(rows) - len(fresh),
-        [index_of[id(v)] for v in fresh],
-    )
+        stored_keys = {tuple(row) for row in session.execute(statement, values)}
+    fresh: list[list[tuple[int, dict]]] = [[] for _ in groups]
+    for value, (g, i) in zip(values, origin, strict=True):
+        if (value["axis_id"], value["measured_at"], value["method"]) in stored_keys:
+            fresh[g].append((i, value))
+    metrics.count_on_commit(session, metrics.READINGS_INGESTED, sum(map(len, fresh)))
+    return [
+        StoredBacklash(
+            [BacklashMeasurement(**v) for _, v in stored],
+            len(group.rows) - len(stored),
+            [i for i, _ in stored],
+        )
+        for group, stored in zip(groups, fresh, strict=True)
+    ]
 
 
 def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:

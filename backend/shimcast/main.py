@@ -23,6 +23,7 @@ from shimcast.connectors.runner import ConnectorRuntime
 from shimcast.database import get_session, make_engine, make_sessionmaker
 from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
+from shimcast.fleet.router import summary_router as fleet_summary_router
 from shimcast.guard import RequestGuard
 from shimcast.idempotency.middleware import IdempotencyMiddleware
 from shimcast.jobs.router import router as jobs_router
@@ -91,6 +92,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     csv_lists.install(app)
     routers = (
         fleet_router,
+        fleet_summary_router,
         measurements_router,
         fleet_backlash_router,
         estimates_router,

@@ -1,6 +1,6 @@
 """/api/v1/heads: the fleet."""
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, Query
 
@@ -14,6 +14,7 @@ from shimcast.fleet.schemas import (
     AxisOut,
     AxisStatus,
     DriveIn,
+    FleetSummaryOut,
     HeadCreate,
     HeadOut,
     HeadPatch,
@@ -21,8 +22,14 @@ from shimcast.fleet.schemas import (
 from shimcast.schemas import Offset, Page
 
 router = APIRouter(prefix="/api/v1/heads", tags=["fleet"])
+summary_router = APIRouter(prefix="/api/v1/fleet", tags=["fleet"])
 
 Limit = Annotated[int, Query(ge=1, le=5000)]
+FleetSort = Literal[service.SORTS]
+SORT_DOC = (
+    "serial (default); due: soonest adjustment first (an overdue axis is due now, else its P50; "
+    "heads without a due date last); backlash: highest share of the limit first."
+)
 
 
 @router.post("", status_code=201, dependencies=[Depends(require_scope("admin"))])
@@ -31,28 +38,51 @@ def create_head(body: HeadCreate, session: SessionDep, settings: SettingsDep) ->
     return service.head_view(session, head, settings)
 
 
-@router.get("", dependencies=[Depends(require_scope("read"))])
-def list_heads(
-    session: SessionDep,
-    settings: SettingsDep,
+def fleet_filter(
     site: str | None = None,
     status: AxisStatus | None = None,
     stale: Annotated[
         bool | None, Query(description="Only heads with (true) or without (false) a stale axis.")
     ] = None,
     q: Annotated[str | None, Query(max_length=100)] = None,
+    alerts: Annotated[
+        bool | None, Query(description="Only heads with (true) or without (false) an open alert.")
+    ] = None,
+) -> service.FleetFilter:
+    """The fleet's filters, one set for the list and its aggregates."""
+    return service.FleetFilter(site, status, stale, q, alerts)
+
+
+FleetFilterDep = Annotated[service.FleetFilter, Depends(fleet_filter)]
+
+
+@router.get("", dependencies=[Depends(require_scope("read"))])
+def list_heads(
+    session: SessionDep,
+    settings: SettingsDep,
+    fleet: FleetFilterDep,
+    sort: Annotated[FleetSort, Query(description=SORT_DOC)] = "serial",
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[HeadOut]:
     return service.list_heads(
-        session,
-        site=site,
-        status_filter=status,
-        stale=stale,
-        q=q,
-        limit=limit,
-        offset=offset,
-        settings=settings,
+        session, fleet, sort=sort, limit=limit, offset=offset, settings=settings
+    )
+
+
+@summary_router.get("/summary", dependencies=[Depends(require_scope("read"))])
+def fleet_summary(
+    session: SessionDep,
+    settings: SettingsDep,
+    fleet: FleetFilterDep,
+    due_limit: Annotated[int, Query(ge=0, le=1000)] = 40,
+    horizon_days: Annotated[float, Query(gt=0, le=3650, allow_inf_nan=False)] = 365.0,
+) -> FleetSummaryOut:
+    """Aggregates of the heads the filters select (the same filters as ``GET /api/v1/heads``):
+    heads per status, stale and alerting heads, the sites, and the ``due_limit`` axes due
+    soonest within ``horizon_days``."""
+    return service.fleet_summary(
+        session, fleet, settings, due_limit=due_limit, horizon_days=horizon_days
     )
 
 

@@ -112,3 +112,24 @@ class AxisOut(AxisSummary):
     serial: str
     n_readings: int
     drive: DriveOut
+
+
+class DueAxisOut(AxisSummary):
+    serial: str
+
+
+class FleetDueOut(OutModel):
+    horizon_days: float
+    axes: list[DueAxisOut]  # soonest first: an overdue axis is due now, else at its P50
+    more: int  # due within the horizon beyond the ones listed
+    later: int  # due after the horizon
+    unknown: int  # no due date (no growth, too few readings, beyond five years)
+
+
+class FleetSummaryOut(OutModel):
+    heads: int
+    by_status: dict[AxisStatus, int]  # heads per status (a head's is its worst axis's)
+    stale: int  # heads with a stale axis
+    with_open_alerts: int  # heads with an open alert
+    sites: list[str]  # every site of the fleet, for a filter's choices
+    due: FleetDueOut

@@ -2,8 +2,9 @@
 
 from collections.abc import Sequence
 from datetime import UTC, datetime, timedelta
+from typing import NamedTuple
 
-from sqlalchemy import Select, func, or_, select
+from sqlalchemy import Select, and_, case, func, literal, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, contains_eager, selectinload
 
@@ -11,11 +12,13 @@ from shimcast.alerts.models import OPEN_STATUSES, Alert
 from shimcast.config import Settings
 from shimcast.core.estimation import STATUS_RANK
 from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, geometry_errors
+from shimcast.database import UTCDateTime
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.estimates.models import AxisEstimate
 from shimcast.estimates.summary import SUMMARY_FIELDS, EstimateSummary, summary_of
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
+from shimcast.paging import page_of
 from shimcast.schemas import Page
 
 SUMMARY = frozenset(SUMMARY_FIELDS)
@@ -296,27 +299,190 @@ def head_view(session: Session, head: Head, settings: Settings) -> dict:
     return _summaries(session, select(Head.id).where(Head.id == head.id), settings)[0]
 
 
+SORTS = ("serial", "due", "backlash")
+"""Orders of the fleet list: by serial; by the soonest adjustment (an overdue axis is due now,
+else its P50; heads without a due date last; then worst status, serial); by the highest share
+of the limit, β̂/β_limit, over the head's axes (largest first; heads without an estimate last)."""
+
+
+class FleetFilter(NamedTuple):
+    site: str | None = None
+    status: str | None = None
+    stale: bool | None = None
+    q: str | None = None
+    alerts: bool | None = None  # heads with (without) an open alert
+
+    @property
+    def derived(self) -> bool:
+        """Filters on values derived from the axes (need the per-head keys)."""
+        return self.status is not None or self.stale is not None or self.alerts is not None
+
+
+def _stale_cutoff(settings: Settings, now: datetime):
+    """SQL: the time before which an axis of the head's site is stale (``is_stale``)."""
+
+    def cutoff(days: float):
+        return literal(now - timedelta(days=days), UTCDateTime())
+
+    default = cutoff(settings.stale_after_days)
+    sites = settings.stale_after_days_by_site
+    if not sites:
+        return default
+    return case(
+        {site: cutoff(days) for site, days in sites.items()}, value=Head.site, else_=default
+    )
+
+
+def _head_keys(settings: Settings, now: datetime):
+    """A subquery of per-head keys derived from the axes' stored summaries, one row per head:
+    ``rank`` (the worst status, ``STATUS_RANK``), ``due`` (the soonest adjustment: now for an
+    overdue axis, else the P50), ``load`` (max β̂/β_limit), ``stale`` and ``alerts`` (0/1)."""
+    e = AxisEstimate
+    rank = case(STATUS_RANK, value=e.status, else_=0)
+    due = case((e.status == "overdue", literal(now, UTCDateTime())), else_=e.due_p50)
+    stale = case(
+        (
+            and_(
+                e.last_measured_at.is_not(None), e.last_measured_at < _stale_cutoff(settings, now)
+            ),
+            1,
+        ),
+        else_=0,
+    )
+    alerting = (
+        select(Alert.id)
+        .where(Alert.axis_id == Axis.id, Alert.status.in_(OPEN_STATUSES))
+        .correlate(Axis)
+        .exists()
+    )
+    return (
+        select(
+            Head.id.label("head_id"),
+            func.coalesce(func.max(rank), 0).label("rank"),
+            func.min(due).label("due"),
+            func.max(e.backlash_deg / Axis.backlash_limit_deg).label("load"),
+            func.coalesce(func.max(stale), 0).label("stale"),
+            func.coalesce(func.max(case((alerting, 1), else_=0)), 0).label("alerts"),
+        )
+        .outerjoin(Axis, Axis.head_id == Head.id)
+        .outerjoin(e, e.axis_id == Axis.id)
+        .group_by(Head.id)
+        .subquery("head_keys")
+    )
+
+
+def _keyed_heads(fleet: FleetFilter, settings: Settings, now: datetime):
+    """(query of head ids joined with their keys, filtered by ``fleet``, the keys subquery)."""
+    keys = _head_keys(settings, now)
+    query = _head_filter(
+        select(Head.id, Head.serial).join(keys, keys.c.head_id == Head.id), fleet.site, fleet.q
+    )
+    if fleet.status is not None:
+        query = query.where(keys.c.rank == STATUS_RANK[fleet.status])
+    if fleet.stale is not None:
+        query = query.where(keys.c.stale == int(fleet.stale))
+    if fleet.alerts is not None:
+        query = query.where(keys.c.alerts == int(fleet.alerts))
+    return query, keys
+
+
 def list_heads(
     session: Session,
+    fleet: FleetFilter,
     *,
-    site: str | None,
-    status_filter: str | None,
-    stale: bool | None,
-    q: str | None,
     limit: int,
     offset: int,
     settings: Settings,
+    sort: str = "serial",
 ) -> Page:
-    ids = _head_filter(select(Head.id), site, q)
-    if status_filter is None and stale is None:
-        total = session.scalar(_head_filter(select(func.count(Head.id)), site, q)) or 0
-        page = ids.order_by(Head.serial).limit(limit).offset(offset).subquery()
-        return Page(total=total, items=_summaries(session, select(page.c.id), settings))
-    # Status and staleness are derived from the axes, so filter on the derived values.
-    views = [
-        v
-        for v in _summaries(session, ids, settings)
-        if (status_filter is None or v["status"] == status_filter)
-        and (stale is None or v["stale"] == stale)
-    ]
-    return Page(total=len(views), items=views[offset : offset + limit])
+    """One page of heads (the filters and the order in the query: the page costs what it shows,
+    whatever the fleet's size) and the number of heads the filters select."""
+
+    def views(rows) -> list[dict]:  # the page's heads, in the page's order
+        if not rows:
+            return []
+        by_serial = {v["serial"]: v for v in _summaries(session, [r.id for r in rows], settings)}
+        return [by_serial[row.serial] for row in rows]
+
+    if not fleet.derived and sort == "serial":  # the plain path: no per-head keys needed
+        query = _head_filter(select(Head.id, Head.serial), fleet.site, fleet.q)
+        return page_of(session, query, (Head.serial,), limit, offset, items=views)
+    query, keys = _keyed_heads(fleet, settings, datetime.now(UTC))
+    if sort == "due":
+        order = (keys.c.due.is_(None), keys.c.due, keys.c.rank.desc(), Head.serial)
+    elif sort == "backlash":
+        order = (keys.c.load.is_(None), keys.c.load.desc(), Head.serial)
+    else:
+        order = (Head.serial,)
+    return page_of(session, query, order, limit, offset, items=views)
+
+
+def fleet_summary(
+    session: Session,
+    fleet: FleetFilter,
+    settings: Settings,
+    *,
+    due_limit: int,
+    horizon_days: float,
+) -> dict:
+    """Aggregates of the heads ``fleet`` selects, from the stored summaries in a few grouped
+    queries: heads per status, stale and alerting heads, the sites, and the axes due soonest
+    (an overdue axis is due now, else at its P50) within ``horizon_days``, with how many more
+    are due within it, later, or have no due date."""
+    now = datetime.now(UTC)
+    query, keys = _keyed_heads(fleet, settings, now)
+    heads = query.add_columns(keys.c.rank, keys.c.stale, keys.c.alerts).subquery()
+    by_rank = dict(session.execute(select(heads.c.rank, func.count()).group_by(heads.c.rank)).all())
+    n_stale, n_alerting = session.execute(
+        select(
+            func.coalesce(func.sum(heads.c.stale), 0), func.coalesce(func.sum(heads.c.alerts), 0)
+        )
+    ).one()
+    rank_to_status = {rank: status for status, rank in STATUS_RANK.items()}
+    by_status = dict.fromkeys(STATUS_RANK, 0)
+    for rank, count in by_rank.items():
+        by_status[rank_to_status.get(rank, "unknown")] += count
+    e = AxisEstimate
+    axis_due = case((e.status == "overdue", literal(now, UTCDateTime())), else_=e.due_p50)
+    end = literal(now + timedelta(days=horizon_days), UTCDateTime())
+    axes = (
+        select(Axis.head_id, Head.serial, Axis.name, axis_due.label("due"))
+        .join(Head, Head.id == Axis.head_id)
+        .outerjoin(e, e.axis_id == Axis.id)
+        .where(Head.id.in_(select(heads.c.id)))
+        .subquery()
+    )
+    n_within, n_later, n_unknown = session.execute(
+        select(
+            func.count().filter(axes.c.due <= end),
+            func.count().filter(axes.c.due > end),
+            func.count().filter(axes.c.due.is_(None)),
+        )
+    ).one()
+    soonest = session.execute(
+        select(axes.c.head_id, axes.c.serial, axes.c.name)
+        .where(axes.c.due <= end)
+        .order_by(axes.c.due, axes.c.serial, axes.c.name)
+        .limit(due_limit)
+    ).all()
+    lines = {}
+    if soonest:
+        page = _summaries(session, sorted({r.head_id for r in soonest}), settings)
+        lines = {(h["serial"], a["name"]): a for h in page for a in h["axes"]}
+    sites = session.scalars(
+        select(Head.site).where(Head.site != "").distinct().order_by(Head.site)
+    ).all()
+    return {
+        "heads": sum(by_status.values()),
+        "by_status": by_status,
+        "stale": int(n_stale),
+        "with_open_alerts": int(n_alerting),
+        "sites": list(sites),
+        "due": {
+            "horizon_days": horizon_days,
+            "axes": [{"serial": r.serial, **lines[r.serial, r.name]} for r in soonest],
+            "more": max(int(n_within) - len(soonest), 0),
+            "later": int(n_later),
+            "unknown": int(n_unknown),
+        },
+    }

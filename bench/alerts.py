@@ -162,7 +162,7 @@ def seed_outbox(url: str, n_events: int, receiver_url: str) -> tuple[float, list
     from sqlalchemy import insert, select
 
     from shimcast.alerts.models import Alert, AlertEvent, WebhookDelivery, WebhookSubscription
-    from shimcast.alerts.service import new_secret
+    from shimcast.alerts.webhooks import new_secret
     from shimcast.database import make_engine, make_sessionmaker, utcnow
     from shimcast.fleet.models import Axis, Head
 

@@ -18,7 +18,7 @@ from sqlalchemy import select
 
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.measurements.models import CurrentDay
-from shimcast.sources.service import Poll, record_poll
+from shimcast.sources.polls import Poll, record_poll
 
 
 def test_load_only_samples_make_friction_days_in_percent(client, auth, head, session):

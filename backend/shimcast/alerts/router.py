@@ -10,7 +10,7 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.security import HTTPAuthorizationCredentials
 from sse_starlette import EventSourceResponse, ServerSentEvent
 
-from shimcast.alerts import fanout, service
+from shimcast.alerts import fanout, service, silences, webhooks
 from shimcast.alerts.schemas import (
     AckIn,
     AckMany,
@@ -93,7 +93,7 @@ def post_silence(
     key: Annotated[ApiKey, Depends(require_scope("maintain"))],
 ) -> SilenceOut:
     """No notifications for a head or one axis until `expires_at`; who and why are kept."""
-    return SilenceOut(**service.create_silence(session, body, key.name or key.prefix))
+    return SilenceOut(**silences.create_silence(session, body, key.name or key.prefix))
 
 
 @router.get("/silences", dependencies=read)
@@ -104,13 +104,13 @@ def get_silences(
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[SilenceOut]:
-    return service.list_silences(session, active, serial, limit, offset)
+    return silences.list_silences(session, active, serial, limit, offset)
 
 
 @router.delete("/silences/{silence_id}", dependencies=[Depends(require_scope("maintain"))])
 def delete_silence(silence_id: Id, session: SessionDep) -> SilenceOut:
     """End a silence now (it stays listed, with `ended_at`)."""
-    return SilenceOut(**service.end_silence(session, silence_id))
+    return SilenceOut(**silences.end_silence(session, silence_id))
 
 
 @router.post("/alerts/{alert_id}/ack")
@@ -155,7 +155,7 @@ def post_webhook(
             check_target(url, settings.webhook_allowed_networks)
         except TargetRefused as refused:
             raise Unprocessable([problem(["body", "url"], f"webhook target {refused}")]) from None
-    subscription = service.create_subscription(
+    subscription = webhooks.create_subscription(
         session,
         kind=body.kind,
         url=url,
@@ -170,12 +170,12 @@ def post_webhook(
 
 @router.get("/webhooks", dependencies=admin)
 def get_webhooks(session: SessionDep, limit: Limit = 100, offset: Offset = 0) -> Page[WebhookOut]:
-    return service.list_subscriptions(session, limit, offset)
+    return webhooks.list_subscriptions(session, limit, offset)
 
 
 @router.delete("/webhooks/{webhook_id}", status_code=204, dependencies=admin)
 def delete_webhook(webhook_id: Id, session: SessionDep) -> None:
-    service.delete_subscription(session, webhook_id)
+    webhooks.delete_subscription(session, webhook_id)
 
 
 @router.get("/webhooks/{webhook_id}/deliveries", dependencies=admin)
@@ -186,7 +186,7 @@ def get_deliveries(
     limit: Limit = 100,
     offset: Offset = 0,
 ) -> Page[DeliveryOut]:
-    return service.list_deliveries(session, webhook_id, status, limit, offset)
+    return webhooks.list_deliveries(session, webhook_id, status, limit, offset)
 
 
 def _authorise_read(request: Request, credentials: HTTPAuthorizationCredentials | None) -> None:

@@ -1,8 +1,6 @@
-"""Alert and webhook use cases of the API: list and acknowledge alerts, manage subscriptions,
-read the delivery log. Each command is one transaction, committed here."""
+"""Alert use cases of the API: list alerts and acknowledge them, one or many. Each command is
+one transaction, committed here (silences: ``silences``; webhooks: ``webhooks``)."""
 
-import base64
-import os
 from datetime import datetime
 
 from sqlalchemy import func, select
@@ -10,15 +8,11 @@ from sqlalchemy.orm import Session
 
 from shimcast.alerts.models import (
     Alert,
-    AlertEvent,
     AlertSilence,
-    WebhookAttempt,
-    WebhookDelivery,
-    WebhookSubscription,
     silence_covers,
 )
-from shimcast.alerts.outbox import emit, silence_queued
-from shimcast.alerts.schemas import alert_json, webhook_json
+from shimcast.alerts.outbox import emit
+from shimcast.alerts.schemas import alert_json
 from shimcast.database import utcnow
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.fleet.models import Axis, Head
@@ -143,195 +137,3 @@ def acknowledge_many(session: Session, ids: list[int], who: str | None, note: st
     session.commit()
     items = [get_alert(session, alert_id) for alert_id in wanted]
     return {"acknowledged": acknowledged, "unchanged": unchanged, "items": items}
-
-
-# --- silences -----------------------------------------------------------------------------------
-
-
-def _silenced_counts(session: Session, silence_ids: list[int]) -> dict[int, int]:
-    """silence id → deliveries it kept from being sent (at emit time or cancelled queued)."""
-    if not silence_ids:
-        return {}
-    rows = session.execute(
-        select(WebhookDelivery.silence_id, func.count())
-        .where(WebhookDelivery.silence_id.in_(silence_ids))
-        .group_by(WebhookDelivery.silence_id)
-    )
-    return {key: value for key, value in rows}
-
-
-def _silence_out(silence: AlertSilence, serial: str, now, silenced_deliveries: int) -> dict:
-    return {
-        "id": silence.id,
-        "serial": serial,
-        "axis": silence.axis,
-        "reason": silence.reason,
-        "created_by": silence.created_by,
-        "created_at": silence.created_at,
-        "expires_at": silence.expires_at,
-        "ended_at": silence.ended_at,
-        "active": silence.ended_at is None and silence.expires_at > now,
-        "silenced_deliveries": silenced_deliveries,
-    }
-
-
-def create_silence(session: Session, body, who: str | None) -> dict:
-    head = session.scalar(select(Head).where(Head.serial == body.serial))
-    if head is None:
-        raise Unprocessable([problem(["body", "serial"], f"no head {body.serial!r}")])
-    now = utcnow()
-    if body.expires_at <= now:
-        raise Unprocessable([problem(["body", "expires_at"], "lies in the past")])
-    silence = AlertSilence(
-        head_id=head.id,
-        axis=body.axis,
-        reason=body.reason,
-        created_by=who,
-        created_at=now,
-        expires_at=body.expires_at,
-    )
-    session.add(silence)
-    session.flush()
-    cancelled = silence_queued(session, silence, now)
-    session.commit()
-    return _silence_out(silence, head.serial, now, cancelled)
-
-
-def list_silences(
-    session: Session, active: bool | None, serial: str | None, limit: int, offset: int
-) -> Page:
-    now = utcnow()
-    query = select(AlertSilence, Head.serial).join(Head, AlertSilence.head_id == Head.id)
-    is_active = AlertSilence.ended_at.is_(None) & (AlertSilence.expires_at > now)
-    if active is True:
-        query = query.where(is_active)
-    elif active is False:
-        query = query.where(~is_active)
-    query = where_given(query, (Head.serial, serial))
-
-    def items(rows) -> list[dict]:
-        counts = _silenced_counts(session, [silence.id for silence, _ in rows])
-        return [_silence_out(s, serial, now, counts.get(s.id, 0)) for s, serial in rows]
-
-    order = (AlertSilence.created_at.desc(), AlertSilence.id.desc())
-    return page_of(session, query, order, limit, offset, items=items)
-
-
-def end_silence(session: Session, silence_id: int) -> dict:
-    row = session.execute(
-        select(AlertSilence, Head.serial)
-        .join(Head, AlertSilence.head_id == Head.id)
-        .where(AlertSilence.id == silence_id)
-    ).first()
-    if row is None:
-        raise NotFound(f"no silence {silence_id}")
-    silence, serial = row
-    now = utcnow()
-    if silence.ended_at is None and silence.expires_at > now:
-        silence.ended_at = now
-        session.commit()
-    counts = _silenced_counts(session, [silence.id])
-    return _silence_out(silence, serial, now, counts.get(silence.id, 0))
-
-
-def new_secret() -> str:
-    """A Standard Webhooks signing secret: ``whsec_`` + base64 of 24 random bytes."""
-    return "whsec_" + base64.b64encode(os.urandom(24)).decode()
-
-
-def create_subscription(
-    session: Session,
-    *,
-    kind: str,
-    url: str | None,
-    recipients: list[str] | None,
-    min_severity: str,
-    site: str | None,
-    created_by: str | None,
-) -> WebhookSubscription:
-    """A target; the router has checked that ``url`` or ``recipients`` suits ``kind``."""
-    subscription = WebhookSubscription(
-        kind=kind,
-        url=url or "",
-        recipients=list(dict.fromkeys(recipients)) if recipients else None,
-        secret=new_secret(),
-        min_severity=min_severity,
-        site=site,
-        created_at=utcnow(),
-        created_by=created_by,
-    )
-    session.add(subscription)
-    session.commit()
-    return subscription
-
-
-def list_subscriptions(session: Session, limit: int, offset: int) -> Page:
-    """The webhooks, newest first, as ``webhook_json`` items."""
-    query = select(WebhookSubscription)
-    order = (WebhookSubscription.id.desc(),)
-    return page_of(session, query, order, limit, offset, item=webhook_json, scalars=True)
-
-
-def get_subscription(session: Session, subscription_id: int) -> WebhookSubscription:
-    subscription = session.get(WebhookSubscription, subscription_id)
-    if subscription is None:
-        raise NotFound(f"no webhook {subscription_id}")
-    return subscription
-
-
-def delete_subscription(session: Session, subscription_id: int) -> None:
-    """Remove the subscription; its pending deliveries go with it (nothing more is sent)."""
-    subscription = get_subscription(session, subscription_id)
-    session.delete(subscription)
-    session.commit()
-
-
-def list_deliveries(
-    session: Session, subscription_id: int, status_filter: str | None, limit: int, offset: int
-) -> Page:
-    get_subscription(session, subscription_id)
-    query = (
-        select(WebhookDelivery, AlertEvent.type, AlertEvent.alert_id)
-        .join(AlertEvent, WebhookDelivery.event_id == AlertEvent.id)
-        .where(WebhookDelivery.subscription_id == subscription_id)
-    )
-    query = where_given(query, (WebhookDelivery.status, status_filter))
-    page = page_of(session, query, (WebhookDelivery.id.desc(),), limit, offset)
-    rows = page.items
-    attempts: dict[int, list[dict]] = {delivery.id: [] for delivery, _, _ in rows}
-    if attempts:
-        for attempt in session.scalars(
-            select(WebhookAttempt)
-            .where(WebhookAttempt.delivery_id.in_(list(attempts)))
-            .order_by(WebhookAttempt.id)
-        ):
-            attempts[attempt.delivery_id].append(
-                {
-                    "attempted_at": attempt.attempted_at,
-                    "status_code": attempt.status_code,
-                    "latency_ms": attempt.latency_ms,
-                    "error": attempt.error,
-                }
-            )
-    items = [
-        {
-            "id": delivery.id,
-            "webhook_id": delivery.webhook_id,
-            "event_type": event_type,
-            "alert_id": alert_id,
-            "status": delivery.status,
-            "attempts": delivery.attempts,
-            "created_at": delivery.created_at,
-            "last_attempt_at": delivery.last_attempt_at,
-            "next_attempt_at": delivery.next_attempt_at if delivery.status == "pending" else None,
-            "delivered_at": delivery.delivered_at,
-            "last_status_code": delivery.last_status_code,
-            "last_latency_ms": delivery.last_latency_ms,
-            "last_error": delivery.last_error,
-            "silence_id": delivery.silence_id,
-            "silenced_at": delivery.silenced_at,
-            "log": attempts[delivery.id],
-        }
-        for delivery, event_type, alert_id in rows
-    ]
-    return Page(total=page.total, items=items)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from shimcast.connectors.samples import AxisAssembler, Value
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.sources.models import Source
-from shimcast.sources.service import Poll, Reading
+from shimcast.sources.polls import Poll, Reading
 
 
 class Unreachable(Exception):

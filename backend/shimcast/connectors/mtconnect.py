@@ -23,7 +23,7 @@ from lxml import etree
 
 from shimcast.connectors.base import Assembly, MappingError, SourceConfig, Unreachable
 from shimcast.connectors.samples import Value
-from shimcast.sources.service import Gap, Poll
+from shimcast.sources.polls import Gap, Poll
 
 ACCEPT_JSON = "application/json, application/xml;q=0.5"
 ACCEPT_XML = "application/xml, text/xml;q=0.9"

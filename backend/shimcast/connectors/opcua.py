@@ -19,7 +19,7 @@ from asyncua.ua.uaerrors import UaStatusCodeError
 
 from shimcast.connectors.base import Assembly, MappingError, SourceConfig, Unreachable
 from shimcast.connectors.samples import Value
-from shimcast.sources.service import Gap, Poll
+from shimcast.sources.polls import Gap, Poll
 
 SERVER_START_TIME = ua.NodeId(ua.ObjectIds.Server_ServerStatus_StartTime)
 QUEUE_SIZE = 10_000

@@ -1,6 +1,6 @@
 """Runs the sources' connectors: one worker per enabled source, back-off when a machine is away.
 
-A worker's poll is recorded in one transaction (``sources.service.record_poll``); the stream
+A worker's poll is recorded in one transaction (``sources.polls.record_poll``); the stream
 position in memory only counts once that transaction committed. Any failure drops the
 connector, and the next try rebuilds it from the stored row — so a database outage or a crash
 between polls resumes exactly after what was stored, and nothing is stored twice.
@@ -19,7 +19,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from shimcast.config import Settings
 from shimcast.connectors import mtconnect, opcua
 from shimcast.connectors.base import MappingError, SourceConfig, Unreachable
-from shimcast.sources import service
+from shimcast.sources import polls
 from shimcast.sources.models import Source
 
 log = logging.getLogger("shimcast.connectors")
@@ -46,18 +46,18 @@ class Worker:
             source = session.get(Source, self.source_id)
             if source is None:
                 return None
-            self.position = service.position(source)
+            self.position = polls.position(source)
             return SourceConfig.of(source)
 
     def _record(self, poll) -> None:
         poll.after = self.position
         with self.sessionmaker() as session:
-            service.record_poll(session, self.source_id, poll)
+            polls.record_poll(session, self.source_id, poll)
         self.position = poll.after
 
     def _set_state(self, state: str, error: str | None = None) -> None:
         with self.sessionmaker() as session:
-            service.set_state(session, self.source_id, state, error)
+            polls.set_state(session, self.source_id, state, error)
 
     def _connector(self, config: SourceConfig):
         window = self.settings.sources_reversal_window_s

@@ -54,6 +54,7 @@ from shimcast.core.estimation import (
     DEFAULT_PARAMS,
     FilterParams,
     Reading,
+    fit_accel_model,
     fit_params,
     fleet_growth_prior,
     forecast,
@@ -315,14 +316,31 @@ def to_today(readings, est):
     return [est.Reading(r.t_day, r.backlash_deg, r.method, r.temperature_c) for r in readings]
 
 
+ACCEL_FIT = True  # False with --accel default (the default accelerating-model settings)
+
+
 def fit_both(train: list[SimAxis], est) -> tuple[FilterParams, object]:
-    """(ours: fitted + fleet growth prior, today's: fitted) on the training axes' histories."""
+    """(ours: fitted + fleet growth prior + accelerating model fitted on the training axes'
+    crossings, today's: fitted) on the training axes' histories."""
     histories = [([r for r in a.readings if r.t_day <= a.t_cross_day], []) for a in train]
     ours = fit_params(histories)
     growths = [replay(r, [], ours).growth_deg_per_day for r, _ in histories]
     ours = fleet_growth_prior(growths, ours)
+    if ACCEL_FIT:
+        # The whole histories: the crossings are found in the readings (smoothed level), as
+        # the service finds them in a fleet's own history.
+        ours = fit_accel_model([(a.readings, []) for a in train], ours, [LIMIT_DEG] * len(train))
     today = est.fit_params([(to_today(r, est), []) for r, _ in histories])
     return ours, today
+
+
+def accel_label(p: FilterParams) -> str:
+    """The accelerating-model settings in use (and how many crossings chose them)."""
+    return (
+        f"accel p_e {p.accel_enter_probability:g} p_l {p.accel_leave_probability:g} "
+        f"sigma_a {p.accel_prior_sigma_deg_per_day2:g} q_j {p.accel_q_deg2_per_day5:g} "
+        f"({p.n_fit_crossings} crossings)"
+    )
 
 
 def score_rows(rows: dict, names: list[str], keys: list) -> None:
@@ -351,7 +369,7 @@ def run_phm(args, est) -> None:
         print(
             f"held out {held_out}: q ours {ours_p.q_deg2_per_day3:.2e}, today "
             f"{today_p.q_deg2_per_day3:.2e}; growth prior {ours_p.growth_prior_deg_per_day:.2e}"
-            f" ± {ours_p.growth_prior_sigma_deg_per_day:.2e} deg/day"
+            f" ± {ours_p.growth_prior_sigma_deg_per_day:.2e} deg/day; {accel_label(ours_p)}"
         )
         for c, axis in axes:
             if c != held_out:
@@ -403,7 +421,8 @@ def run_sim(args, est) -> None:
     print(
         f"fit_params: q = {fitted.q_deg2_per_day3:.3g} deg^2/day^3 (truth {Q_TRUE:.3g}), "
         f"fitted={fitted.fitted}, {fit_s:.1f} s (both filters); growth prior "
-        f"{fitted.growth_prior_deg_per_day:.2e} ± {fitted.growth_prior_sigma_deg_per_day:.2e}"
+        f"{fitted.growth_prior_deg_per_day:.2e} ± {fitted.growth_prior_sigma_deg_per_day:.2e}; "
+        f"{accel_label(fitted)}"
     )
     score_rows(rows, names, list(HORIZONS_DAYS))
     n_step_axes = sum(1 for a in test if a.t_step_day is not None)
@@ -423,7 +442,15 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=2024)
     parser.add_argument("--data", choices=("sim", "phm", "both"), default="both")
     parser.add_argument("--reps", type=int, default=None, help="noise draws per PHM curve")
+    parser.add_argument(
+        "--accel",
+        choices=("fit", "default"),
+        default="fit",
+        help="accelerating-wear settings: fitted on the training crossings, or the defaults",
+    )
     args = parser.parse_args()
+    global ACCEL_FIT
+    ACCEL_FIT = args.accel == "fit"
     if args.reps is None:
         args.reps = 3 if args.quick else 10
     started = time.perf_counter()

@@ -226,7 +226,8 @@ def refresh_axis(session: Session, axis: Axis) -> EstimateSummary:
 
 
 def fit_fleet_params(session: Session) -> tuple[estimation.FilterParams, list[Axis]]:
-    """Fit noise levels to the fleet's own history and store them (committed).
+    """Fit noise levels (and the accelerating-wear model, on the fleet's limit crossings) to the
+    fleet's own history and store them (committed).
 
     Returns the parameters and the axes to re-run with them (``rerun_axis``, one transaction each).
     """
@@ -243,6 +244,10 @@ def fit_fleet_params(session: Session) -> tuple[estimation.FilterParams, list[Ax
             )
         )
     params = estimation.fit_params(sequences)
+    # The accelerating-wear model's settings from the fleet's own limit crossings.
+    params = estimation.fit_accel_model(
+        sequences, params, [axis.backlash_limit_deg for axis in axes]
+    )
     session.add(FilterTuning(params=params.to_dict(), n_axes=len(axes), n_readings=n_readings))
     session.commit()
     return params, axes

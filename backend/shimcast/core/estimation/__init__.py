@@ -38,9 +38,16 @@ from .params import (
 )
 from .prior import fleet_growth_prior
 from .shim import ShimSensitivity, fit_shim_sensitivity
-from .tuning import fit_params, fleet_log_likelihood
+from .tuning import (
+    ACCEL_CANDIDATES,
+    fit_accel_model,
+    fit_params,
+    fleet_log_likelihood,
+    observed_crossings,
+)
 
 __all__ = [
+    "ACCEL_CANDIDATES",
     "DEFAULT_METHOD_SIGMA_DEG",
     "DEFAULT_PARAMS",
     "METHODS",
@@ -60,6 +67,7 @@ __all__ = [
     "apply_adjustment",
     "axis_status",
     "daily_friction_features",
+    "fit_accel_model",
     "fit_params",
     "fit_shim_sensitivity",
     "fleet_growth_prior",
@@ -68,6 +76,7 @@ __all__ = [
     "friction_rise_after",
     "history",
     "merge_events",
+    "observed_crossings",
     "process_noise",
     "reading_verdicts",
     "replay",

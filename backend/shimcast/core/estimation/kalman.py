@@ -102,7 +102,7 @@ class AxisFilterState:
     hypotheses (opened together at a suspect reading).  ``accel_x``/``accel_P``: the
     accelerating-wear model (state [b, g, k, a], a = dg/dt) run beside the steady filter on the
     same readings as an interacting-multiple-model member; ``accel_probability`` its posterior
-    model probability.
+    model probability (None / 0 when the model is off: ``accel_enter_probability`` 0).
     """
 
     x: np.ndarray  # (3, 1)
@@ -331,15 +331,25 @@ def initial_state(reading: Reading, params: FilterParams) -> AxisFilterState:
         n_readings=1,
         n_used=1,
         segment_start_day=reading.t_day,
-        accel_x=_augment(x),
-        accel_P=_augment_P(P, params),
-        accel_probability=params.accel_stationary_probability,
+        **_accel_start(x, P, params),
     )
 
 
 def _log_density(S: float, nis: float, gate: float) -> float:
     """Huberised Gaussian log density of an innovation: -1/2 (log(2 pi S) + min(nis, gate))."""
     return -0.5 * (_LOG_2PI + math.log(S) + min(nis, gate))
+
+
+def _accel_start(x: np.ndarray, P: np.ndarray, params: FilterParams) -> dict[str, Any]:
+    """The accelerating member at a new state: the steady (x, P) with a ~ N(0, sigma_a^2), at
+    its stationary probability; none when the model is off (accel_enter_probability 0)."""
+    if params.accel_enter_probability <= 0.0:
+        return {"accel_x": None, "accel_P": None, "accel_probability": 0.0}
+    return {
+        "accel_x": _augment(x),
+        "accel_P": _augment_P(P, params),
+        "accel_probability": params.accel_stationary_probability,
+    }
 
 
 def _augment(x: np.ndarray) -> np.ndarray:
@@ -367,18 +377,17 @@ def accel_transition(dt_day: float) -> np.ndarray:
 def accel_process_noise(dt_day: float, params: FilterParams) -> np.ndarray:
     """The steady Q(dt) on [b, g, k] plus white jerk of intensity q_j on (b, g, a):
     q_j [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]]."""
+    q, qj, d = params.q_deg2_per_day3, params.accel_q_deg2_per_day5, dt_day
+    d2 = d * d
+    d3 = d2 * d
     Q = np.zeros((DIM_A, DIM_A))
-    Q[:DIM_X, :DIM_X] = process_noise(dt_day, params)
-    qj, d = params.accel_q_deg2_per_day5, dt_day
-    idx = (0, 1, 3)
-    block = qj * np.array(
-        [
-            [d**5 / 20.0, d**4 / 8.0, d**3 / 6.0],
-            [d**4 / 8.0, d**3 / 3.0, d**2 / 2.0],
-            [d**3 / 6.0, d**2 / 2.0, d],
-        ]
-    )
-    Q[np.ix_(idx, idx)] += block
+    Q[0, 0] = q * d3 / 3.0 + qj * d3 * d2 / 20.0
+    Q[0, 1] = Q[1, 0] = q * d2 / 2.0 + qj * d2 * d2 / 8.0
+    Q[1, 1] = q * d + qj * d3 / 3.0
+    Q[0, 3] = Q[3, 0] = qj * d3 / 6.0
+    Q[1, 3] = Q[3, 1] = qj * d2 / 2.0
+    Q[3, 3] = qj * d
+    Q[2, 2] = params.thermal_q_deg2_per_k2_day * d
     return Q
 
 
@@ -424,7 +433,7 @@ def _accel_model_step(
     mu = state.accel_probability
     stay = mu * (1.0 - params.accel_leave_probability)
     mu = stay + (1.0 - mu) * params.accel_enter_probability
-    w = stay / mu
+    w = stay / mu if mu > 0.0 else 0.0  # p_e = 0 (accelerating model off) and mu = 0
     x0 = w * ax + (1.0 - w) * sx
     da, ds = ax - x0, sx - x0
     P0 = w * (aP + da @ da.T) + (1.0 - w) * (sP + ds @ ds.T)
@@ -533,7 +542,9 @@ def update(state: AxisFilterState | None, reading: Reading, params: FilterParams
         n_growth_changes=state.n_growth_changes,
         last_growth_change_day=state.last_growth_change_day,
     )
-    _accel_model_step(state, new, reading, loglik, params)
+    if params.accel_enter_probability > 0.0:
+        _accel_model_step(state, new, reading, loglik, params)
+    # else the accelerating model is off (fit_accel_model chose the steady model): no member.
     if outlier:
         new.n_outliers += 1
     else:
@@ -608,11 +619,12 @@ def _confirm_change(
         new.last_growth_change_day = cand.start_day
     # The accelerating model gated the same readings: it restarts from the confirmed (b, g, k),
     # keeping its acceleration estimate (a change of level or rate says nothing against it).
-    accel_x, accel_P = _augment(new.x), _augment_P(new.P, params)
-    if new.accel_x is not None:
-        accel_x[3, 0] = new.accel_x[3, 0]
-        accel_P[3, 3] = new.accel_P[3, 3]
-    new.accel_x, new.accel_P = accel_x, accel_P
+    if params.accel_enter_probability > 0.0:
+        accel_x, accel_P = _augment(new.x), _augment_P(new.P, params)
+        if new.accel_x is not None:
+            accel_x[3, 0] = new.accel_x[3, 0]
+            accel_P[3, 3] = new.accel_P[3, 3]
+        new.accel_x, new.accel_P = accel_x, accel_P
     new.segment_start_day = cand.start_day
     new.step_candidate = new.growth_candidate = None
     refiltered = [
@@ -670,19 +682,19 @@ def apply_adjustment(
             t_day=adj.t_day,
             n_adjustments=1,
             segment_start_day=adj.t_day,
-            accel_x=_augment(x),
-            accel_P=_augment_P(P, params),
-            accel_probability=params.accel_stationary_probability,
+            **_accel_start(x, P, params),
         )
     if adj.t_day < state.t_day:
         raise ValueError(f"adjustment at {adj.t_day} is older than the state ({state.t_day})")
     dt = adj.t_day - state.t_day
     x, P = _predict(state.x, state.P, dt, params)
     _reset_level(x, P, adj, params)
-    fx = _augment(state.x) if state.accel_x is None else state.accel_x
-    fP = _augment_P(state.P, params) if state.accel_P is None else state.accel_P
-    fx, fP = _accel_predict(fx, fP, dt, params)
-    _reset_level(fx, fP, adj, params)
+    fx = fP = None
+    if params.accel_enter_probability > 0.0:
+        fx = _augment(state.x) if state.accel_x is None else state.accel_x
+        fP = _augment_P(state.P, params) if state.accel_P is None else state.accel_P
+        fx, fP = _accel_predict(fx, fP, dt, params)
+        _reset_level(fx, fP, adj, params)
     return AxisFilterState(
         x=x,
         P=P,
@@ -698,7 +710,7 @@ def apply_adjustment(
         last_growth_change_day=state.last_growth_change_day,
         accel_x=fx,
         accel_P=fP,
-        accel_probability=state.accel_probability,
+        accel_probability=state.accel_probability if fx is not None else 0.0,
     )
 
 

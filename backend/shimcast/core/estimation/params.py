@@ -65,7 +65,9 @@ class FilterParams:
         a typical 1e-5 deg/day in 100 days);
     accel_q_deg2_per_day5: white-jerk intensity on a;
     accel_enter_probability / accel_leave_probability: per-reading switching probabilities of
-        the two-model chain (steady -> accelerating, back).
+        the two-model chain (steady -> accelerating, back); enter 0 switches the model off.
+        :func:`shimcast.core.estimation.tuning.fit_accel_model` chooses these four from the
+        fleet's own limit crossings (n_fit_crossings, fit_crossing_loss record the fit).
     """
 
     q_deg2_per_day3: float = 1.0e-14
@@ -97,6 +99,8 @@ class FilterParams:
     fitted: bool = False
     n_fit_readings: int = 0
     fit_log_likelihood: float | None = None
+    n_fit_crossings: int = 0
+    fit_crossing_loss: float | None = None
 
     @property
     def gate_nis(self) -> float:
@@ -152,6 +156,8 @@ class FilterParams:
             "fitted": self.fitted,
             "n_fit_readings": self.n_fit_readings,
             "fit_log_likelihood": self.fit_log_likelihood,
+            "n_fit_crossings": self.n_fit_crossings,
+            "fit_crossing_loss": self.fit_crossing_loss,
         }
 
     @classmethod

@@ -18,7 +18,16 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from .kalman import Adjustment, Reading, replay_with_likelihood
+from .forecast import forecast
+from .kalman import (
+    Adjustment,
+    Reading,
+    apply_adjustment,
+    history,
+    merge_events,
+    replay_with_likelihood,
+    update,
+)
 from .likelihood import compile_histories, compiled_log_likelihood
 from .params import DEFAULT_PARAMS, FilterParams
 
@@ -88,3 +97,165 @@ def fit_params(
     return params_of(theta).with_updates(
         fitted=True, n_fit_readings=n_total, fit_log_likelihood=best
     )
+
+
+# --- accelerating-wear model, fitted on the fleet's own crossings ----------------------------
+
+ACCEL_OFF: dict[str, float] = {"accel_enter_probability": 0.0}
+ACCEL_CANDIDATES: tuple[dict[str, float], ...] = (
+    ACCEL_OFF,  # the reference: the steady model alone
+    {},  # the defaults: p_e 0.02, p_l 0.1 (stationary share 1/6), sigma_a 1e-7, q_j 1e-18
+    {
+        "accel_enter_probability": 0.1,
+        "accel_leave_probability": 0.05,
+        "accel_q_deg2_per_day5": 1e-19,
+    },
+    {
+        "accel_enter_probability": 0.1,
+        "accel_leave_probability": 0.05,
+        "accel_prior_sigma_deg_per_day2": 3e-7,
+    },
+    {
+        "accel_enter_probability": 0.5,
+        "accel_leave_probability": 0.001,
+        "accel_q_deg2_per_day5": 1e-17,
+    },
+)
+"""Settings of the accelerating-wear member tried by :func:`fit_accel_model`; the first is the
+reference a setting has to beat."""
+
+CROSSING_HORIZONS_DAYS = (90.0, 30.0, 10.0)
+MIN_CROSSINGS = 3
+FIT_FORECAST_PATHS = 1000
+MISSING_DUE_DAYS = 5 * 365.0
+BOOTSTRAP_RESAMPLES = 400
+BOOTSTRAP_CONFIDENCE = 0.9
+
+
+def observed_crossings(
+    readings: Sequence[Reading],
+    adjustments: Sequence[Adjustment],
+    params: FilterParams,
+    limit_deg: float,
+) -> list[float]:
+    """Days at which the RTS-smoothed 20 °C level first reached ``limit_deg`` in each stretch
+    between shim changes: linear interpolation between the last smoothed value below the limit
+    and the first at or above it."""
+    h = history(readings, adjustments, params)
+    adj = np.sort(np.asarray(h.adjustment_t_day, dtype=float))
+    stretch = np.searchsorted(adj, h.t_day, side="right")
+    out: list[float] = []
+    seen: set[int] = set()
+    level = h.smoothed_deg
+    for i in range(1, len(level)):
+        if stretch[i] != stretch[i - 1] or stretch[i] in seen:
+            continue
+        if not level[i - 1] < limit_deg <= level[i]:
+            continue
+        seen.add(int(stretch[i]))
+        frac = (limit_deg - level[i - 1]) / (level[i] - level[i - 1])
+        out.append(float(h.t_day[i - 1] + frac * (h.t_day[i] - h.t_day[i - 1])))
+    return out
+
+
+def _crossing_points(histories, params, limits_deg, horizons_days):
+    """Per axis with a crossing: (events, limit, [(as_of, t_cross, horizon index)]) for every
+    observed crossing and horizon h with as_of = t_cross - h after the axis's third reading and
+    no shim change in (as_of, t_cross]."""
+    points = []
+    for (readings, adjustments), limit in zip(histories, limits_deg, strict=True):
+        if len(readings) < 3 or max(r.backlash_deg for r in readings) < 0.9 * limit:
+            continue  # no reading near the limit: no crossing (skips the smoother)
+        third = sorted(r.t_day for r in readings)[2]
+        adj_days = [a.t_day for a in adjustments]
+        pts = []
+        for t_cross in observed_crossings(readings, adjustments, params, limit):
+            for k, h in enumerate(horizons_days):
+                as_of = t_cross - h
+                if as_of < third or any(as_of < t <= t_cross for t in adj_days):
+                    continue
+                pts.append((as_of, t_cross, k))
+        if pts:
+            points.append((merge_events(readings, adjustments), limit, sorted(pts)))
+    return points
+
+
+def crossing_errors(points, params: FilterParams) -> list[list[tuple[int, float]]]:
+    """Per axis: (horizon index, |P50 - t_cross| days) of the forecast made at each point (a
+    missing P50 counts as as_of + 5 years), from one replay of the axis."""
+    out = []
+    for events, limit, pts in points:
+        state = None
+        i = 0
+        errors = []
+        for as_of, t_cross, k in pts:
+            while i < len(events) and events[i].t_day <= as_of:
+                e = events[i]
+                if isinstance(e, Adjustment):
+                    state = apply_adjustment(state, e, params)
+                else:
+                    state = update(state, e, params).state
+                i += 1
+            f = forecast(
+                state,
+                params,
+                limit,
+                as_of,
+                horizon_days=MISSING_DUE_DAYS,
+                n_paths=FIT_FORECAST_PATHS,
+            )
+            p50 = None if f is None else f.due_p50_day
+            errors.append((k, abs((as_of + MISSING_DUE_DAYS if p50 is None else p50) - t_cross)))
+        out.append(errors)
+    return out
+
+
+def crossing_loss(errors: Sequence[Sequence[tuple[int, float]]], n_horizons: int) -> float:
+    """Mean over the horizons of log(1 + median |P50 - t_cross| days)."""
+    by_h: list[list[float]] = [[] for _ in range(n_horizons)]
+    for axis in errors:
+        for k, e in axis:
+            by_h[k].append(e)
+    return float(np.mean([math.log1p(float(np.median(e))) for e in by_h if e]))
+
+
+def fit_accel_model(
+    histories: Sequence[tuple[Sequence[Reading], Sequence[Adjustment]]],
+    params: FilterParams,
+    limits_deg: Sequence[float],
+    candidates: Sequence[dict[str, float]] = ACCEL_CANDIDATES,
+    horizons_days: Sequence[float] = CROSSING_HORIZONS_DAYS,
+    min_crossings: int = MIN_CROSSINGS,
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    confidence: float = BOOTSTRAP_CONFIDENCE,
+) -> FilterParams:
+    """The accelerating-wear member's settings (switching probabilities, sigma_a, q_j) from the
+    fleet's own limit crossings, as the growth prior comes from the fleet's growths.
+
+    For every crossing the histories show (:func:`observed_crossings`, each axis with its own
+    limit) forecast from the events up to h days before it (h in ``horizons_days``) with each
+    candidate; :func:`crossing_loss` scores them. A candidate replaces the reference (the first,
+    the steady model alone) only if it beats it in at least ``confidence`` of ``resamples``
+    bootstrap resamples of the axes (paired, seeded); of those the one with the lowest loss
+    wins. The one-step likelihood that fits q cannot make this choice: a reading one interval
+    ahead barely tells the two models apart (on both benches it prefers the steady model), while
+    the due date depends on whether wear speeds up towards the limit. Fewer than
+    ``min_crossings`` crossings: ``params`` unchanged (the defaults' moderate share stays)."""
+    histories = [(list(r), list(a)) for r, a in histories]
+    points = _crossing_points(histories, params, limits_deg, horizons_days)
+    n_crossings = sum(len({t for _, t, _ in pts}) for _, _, pts in points)
+    if n_crossings < min_crossings:
+        return params
+    n_h = len(horizons_days)
+    trials = [params.with_updates(**c) for c in candidates]
+    errors = [crossing_errors(points, p) for p in trials]
+    full = [crossing_loss(e, n_h) for e in errors]
+    rng = np.random.default_rng(0)
+    draws = [rng.integers(0, len(points), len(points)) for _ in range(resamples)]
+    boot = np.array([[crossing_loss([e[i] for i in d], n_h) for d in draws] for e in errors])
+    wins = (boot[1:] < boot[0]).mean(axis=1)
+    best = 0
+    for j, share in enumerate(wins, start=1):
+        if share >= confidence and full[j] < full[best]:
+            best = j
+    return trials[best].with_updates(n_fit_crossings=n_crossings, fit_crossing_loss=full[best])

@@ -1,0 +1,103 @@
+"""The accelerating-wear member fitted on the fleet's own limit crossings (fit_accel_model)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shimcast.core.estimation import (
+    ACCEL_CANDIDATES,
+    DEFAULT_PARAMS,
+    Adjustment,
+    Reading,
+    fit_accel_model,
+    forecast,
+    observed_crossings,
+    replay,
+)
+
+LASER = "laser_interferometer"
+LIMIT = 0.005
+
+
+def ramp(t, level, rng, sigma=5e-5):
+    return [
+        Reading(float(ti), float(b + sigma * rng.standard_normal()), LASER)
+        for ti, b in zip(t, level, strict=True)
+    ]
+
+
+def test_observed_crossing_of_a_line_is_where_the_line_crosses():
+    rng = np.random.default_rng(1)
+    t = np.arange(0.0, 800.0, 10.0)
+    readings = ramp(t, 0.001 + 1e-5 * t, rng)  # crosses 0.005 at day 400
+    (crossing,) = observed_crossings(readings, [], DEFAULT_PARAMS, LIMIT)
+    assert crossing == pytest.approx(400.0, abs=10.0)
+
+
+def test_one_crossing_per_stretch_between_shim_changes():
+    rng = np.random.default_rng(2)
+    t = np.arange(0.0, 1200.0, 10.0)
+    level = 0.001 + 1e-5 * np.where(t < 600, t, t - 600)  # a shim change at 600 back to 0.001
+    readings = ramp(t, level, rng)
+    adj = [Adjustment(595.0, 0.0, backlash_after_deg=0.001)]
+    crossings = observed_crossings(readings, adj, DEFAULT_PARAMS, LIMIT)
+    assert len(crossings) == 2
+    assert crossings[0] == pytest.approx(400.0, abs=10.0)
+    assert crossings[1] == pytest.approx(1000.0, abs=15.0)
+    assert observed_crossings(readings[:30], [], DEFAULT_PARAMS, LIMIT) == []
+
+
+def test_too_few_crossings_keep_the_params():
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 800.0, 10.0)
+    fleet = [(ramp(t, 0.001 + 1e-5 * t, rng), []) for _ in range(2)]
+    assert fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT, LIMIT]) is DEFAULT_PARAMS
+
+
+def end_of_life_fleet(rng, n):
+    """Slow steady wear, then wear speeding up (a = 1.2e-7 deg/day^2) from day 400."""
+    t = np.arange(0.0, 760.0, 10.0)
+    fleet = []
+    for _ in range(n):
+        g = rng.uniform(3e-6, 5e-6)
+        level = 0.0015 + g * t + np.where(t > 400, 0.6e-7 * (t - 400) ** 2, 0.0)
+        fleet.append((ramp(t, level, rng, sigma=1e-4), []))
+    return fleet
+
+
+def test_a_fleet_that_wears_faster_near_the_limit_picks_more_acceleration():
+    rng = np.random.default_rng(4)
+    fleet = end_of_life_fleet(rng, 6)
+    fitted = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 6)
+    assert fitted.n_fit_crossings == 6
+    assert fitted.fit_crossing_loss is not None
+    assert fitted.accel_stationary_probability > DEFAULT_PARAMS.accel_stationary_probability
+    # One candidate's settings, nothing else changed.
+    extra = {"n_fit_crossings": 6, "fit_crossing_loss": fitted.fit_crossing_loss}
+    assert any(fitted == DEFAULT_PARAMS.with_updates(**c, **extra) for c in ACCEL_CANDIDATES)
+    # Stored and read back with the rest of the parameters.
+    assert type(fitted).from_dict(fitted.to_dict()) == fitted
+
+
+def test_accelerating_model_off_gives_steady_paths_only():
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 300.0, 10.0)
+    off = DEFAULT_PARAMS.with_updates(accel_enter_probability=0.0)
+    state = replay(ramp(t, 0.001 + 1e-5 * t, rng), [], off)
+    assert state.accel_probability <= 1e-6
+    f = forecast(state, off, LIMIT, 300.0)
+    assert f.accel_probability < 1e-6
+    assert f.due_p50_day == pytest.approx(400.0, abs=30.0)
+
+
+def test_a_fleet_of_steady_wear_keeps_the_steady_model():
+    rng = np.random.default_rng(6)
+    t = np.arange(0.0, 900.0, 10.0)
+    fleet = []
+    for _ in range(6):
+        g = rng.uniform(6e-6, 1.2e-5)
+        fleet.append((ramp(t, 0.001 + g * t, rng, sigma=1e-4), []))
+    fitted = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 6)
+    assert fitted.n_fit_crossings == 6
+    assert fitted.accel_enter_probability == 0.0

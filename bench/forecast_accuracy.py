@@ -28,10 +28,15 @@ empirical-Bayes growth prior from the training axes' final growth) come from the
 cutters' curves.  Scored at 90/30/10 days before the crossing and at every reading from the
 3rd on ("all").
 
+Ours also gets the accelerating-wear model's settings from ``fit_accel_model`` on the training
+axes' whole histories (their smoothed level's limit crossings; ``--accel default`` keeps the
+constant defaults instead); the chosen settings are printed with the fit.
+
 "today" is the filter as it was before issue 9 (commit TODAY_COMMIT), loaded from git into a
 temporary package, fitted the same way, for the side-by-side comparison.
 
     .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N] [--data sim|phm|both]
+        [--reps N] [--accel fit|default]
 """
 
 from __future__ import annotations

@@ -20,6 +20,9 @@ confirming reading); any other confirmed step is unmatched, and harmful when it 
 level away from the truth (|level after - truth| > |no-step prediction - truth| at the
 confirming reading); an unmatched, not harmful step recovers a filter that had lost the level.
 
+``--profile eol`` adds end-of-life wear: on half of the axes, once the true level passes 50-80 %
+of the limit, the wear rate grows by a (lognormal around 8e-8 deg/day^2) per day.
+
 Real curves (``--data phm``): each of the nine flutes of cutters c1, c4, c6 is an axis with
 backlash_deg = wear_um / 30000 (150 um = the 0.005 deg limit), one cut = 2 days, a reading every
 5th cut by a method drawn from METHOD_P with the filter's default sigma for it (seeded), no
@@ -97,6 +100,10 @@ METHOD_P = {
     "laser_interferometer": 0.07,
 }
 OUTLIER_P = 0.03
+PROFILE = "steady"  # --profile eol: end-of-life acceleration on EOL_AXIS_P of the axes
+EOL_AXIS_P = 0.5
+EOL_START = (0.5, 0.8)  # share of the limit where the wear starts to speed up
+EOL_ACCEL_DEG_PER_DAY2 = 8e-8  # median a (lognormal, sigma 0.5): 6e-6 deg/day doubles in 75 d
 STEP_AXIS_P = 0.10
 STEP_MATCH_DAYS = 60.0
 
@@ -120,6 +127,14 @@ def simulate_axis(rng: np.random.Generator) -> SimAxis:
         g[i] = max(g[i - 1] + dg[i - 1], 0.0)
     wear = np.concatenate([[0.0], np.cumsum(g[:-1])])
     truth = b0 + run_in + wear
+    if PROFILE == "eol" and rng.random() < EOL_AXIS_P:
+        # End-of-life wear: from a level of EOL_START of the limit on, the rate grows by a per day.
+        start = rng.uniform(*EOL_START)
+        a = rng.lognormal(math.log(EOL_ACCEL_DEG_PER_DAY2), 0.5)
+        above = np.flatnonzero(truth >= start * LIMIT_DEG)
+        if above.size:
+            t0 = days[above[0]]
+            truth = truth + np.where(days > t0, 0.5 * a * (days - t0) ** 2, 0.0)
     t_step = None
     if rng.random() < STEP_AXIS_P:
         t_step = rng.uniform(100.0, 700.0)
@@ -422,7 +437,7 @@ def run_sim(args, est) -> None:
             for n, due in dues.items():
                 rows[n][h].append((axis.t_cross_day, due[a], a))
             rows["LS10"][h].append((axis.t_cross_day, ls_due(axis, a), a))
-    print(f"simulator: train axes {n_train}, test axes {n_test}, seed {args.seed}")
+    print(f"simulator ({PROFILE}): train axes {n_train}, test axes {n_test}, seed {args.seed}")
     print(
         f"fit_params: q = {fitted.q_deg2_per_day3:.3g} deg^2/day^3 (truth {Q_TRUE:.3g}), "
         f"fitted={fitted.fitted}, {fit_s:.1f} s (both filters); growth prior "
@@ -453,9 +468,16 @@ def main() -> None:
         default="fit",
         help="accelerating-wear settings: fitted on the training crossings, or the defaults",
     )
+    parser.add_argument(
+        "--profile",
+        choices=("steady", "eol"),
+        default="steady",
+        help="simulator wear: run-in and a drifting rate, or also end-of-life acceleration",
+    )
     args = parser.parse_args()
-    global ACCEL_FIT
+    global ACCEL_FIT, PROFILE
     ACCEL_FIT = args.accel == "fit"
+    PROFILE = args.profile
     if args.reps is None:
         args.reps = 3 if args.quick else 10
     started = time.perf_counter()

@@ -173,6 +173,11 @@ class Tab:
         self.page.goto(self.base_url + path)
         self.page.wait_for_function("document.body.dataset.ready === '1'", timeout=20_000)
 
+    def settle(self) -> None:
+        """Wait until the fleet table shows the answer to the last filter or sort change (the
+        server filters and sorts; ``#fleet-body`` is ``data-loading`` while a page is asked)."""
+        self.page.wait_for_function("!document.getElementById('fleet-body').dataset.loading")
+
     def sign_in(self, key: str) -> None:
         self.page.click("#signin-button")
         self.page.fill("#signin-key", key)

@@ -58,6 +58,7 @@ def test_fleet_lists_heads_and_filters(tab, server):
 
     site = heads[0]["site"]
     page.select_option("#f-site", site)
+    tab.settle()
     expected = {h["serial"] for h in server.get(f"/api/v1/heads?site={site}")["items"]}
     assert set(visible_serials(page)) == expected
     assert "site=" in page.url
@@ -65,23 +66,28 @@ def test_fleet_lists_heads_and_filters(tab, server):
 
     status = max((h["status"] for h in heads), key=STATUS_RANK.get)
     page.select_option("#f-status", status)
+    tab.settle()
     expected = {h["serial"] for h in server.get(f"/api/v1/heads?status={status}")["items"]}
     assert set(visible_serials(page)) == expected
     page.click("#f-clear")
+    tab.settle()
 
     page.fill("#f-q", "0002")
     page.wait_for_function("document.querySelectorAll('#fleet-body tr.head-first').length === 1")
     assert visible_serials(page) == ["DSH-0002"]
-    page.click("#f-clear")
 
     def load(h):
         return max(a["backlash_deg"] / a["limit_deg"] for a in h["axes"] if a["backlash_deg"])
 
+    page.click("#f-clear")
+    tab.settle()
     page.select_option("#f-sort", "backlash")
+    tab.settle()
     assert visible_serials(page)[0] == max(heads, key=load)["serial"]
 
     # Default sort: by the earliest due date, overdue first.
     page.select_option("#f-sort", "due")
+    tab.settle()
     first = visible_serials(page)[0]
     first_head = next(h for h in heads if h["serial"] == first)
     if any(h["status"] == "overdue" for h in heads):
@@ -98,6 +104,29 @@ def test_fleet_lists_heads_and_filters(tab, server):
     rows = page.evaluate("document.getElementById('timeline').data[1].y")
     assert len(rows) == len(due)
     assert [r.split()[0] for r in rows] == [serial for _, serial in due]
+    assert tab.errors == []
+
+
+def test_fleet_totals_are_the_servers_and_filter_by_status(tab, server):
+    summary = server.get("/api/v1/fleet/summary")
+    tab.open("/")
+    page = tab.page
+    shown = page.eval_on_selector_all(
+        "#fleet-totals button[data-status]",
+        "bs => bs.map(b => [b.dataset.status, b.querySelector('.n').textContent])",
+    )
+    assert shown == [[s, str(n)] for s, n in summary["by_status"].items() if n]
+    status = shown[0][0]
+    page.click(f"#fleet-totals button[data-status={status}]")
+    tab.settle()
+    want = server.get(f"/api/v1/heads?status={status}&sort=due")["items"]
+    assert visible_serials(page) == [h["serial"] for h in want]
+    assert page.input_value("#f-status") == status and f"status={status}" in page.url
+    counts = page.inner_text("#counts")
+    assert str(len(want)) in counts and str(summary["heads"]) in counts
+    page.click(f"#fleet-totals button[data-status={status}]")  # again: the filter is off
+    tab.settle()
+    assert len(visible_serials(page)) == summary["heads"]
     assert tab.errors == []
 
 

@@ -104,6 +104,7 @@ def test_stale_chip_and_filter(tab, server):
     row_c = page.locator("#fleet-body tr[data-serial='STALE-1'][data-axis='C']")
     assert row_c.locator("[data-testid=stale-chip]").count() == 0
     page.check("#f-stale")
+    tab.settle()
     shown = page.eval_on_selector_all(
         "#fleet-body tr.head-first", "rows => rows.map(r => r.dataset.serial)"
     )

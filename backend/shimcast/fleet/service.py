@@ -439,7 +439,7 @@ def fleet_summary(
         )
     ).one()
     rank_to_status = {rank: status for status, rank in STATUS_RANK.items()}
-    by_status = dict.fromkeys(STATUS_RANK, 0)
+    by_status = dict.fromkeys(sorted(STATUS_RANK, key=STATUS_RANK.get, reverse=True), 0)
     for rank, count in by_rank.items():
         by_status[rank_to_status.get(rank, "unknown")] += count
     e = AxisEstimate

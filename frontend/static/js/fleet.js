@@ -1,7 +1,8 @@
-// Fleet page: every head's A and C axes, filters, sort, and the next 12 months' due dates.
+// Fleet page: the heads' A and C axes a page at a time, filtered, sorted and counted by the
+// server (GET /api/v1/heads, GET /api/v1/fleet/summary), and the next 12 months' due dates.
 import { api, describeError, features, shared } from "./api.js";
 import {
-  DAY_MS, STATUS_COLOR, STATUS_RANK, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
+  DAY_MS, STATUSES, STATUS_COLOR, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
   fmtDate, fmtRelative, fmtShort, growthHtml, html, num, setHtml, staleChipHtml,
 } from "./format.js";
 import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
@@ -10,12 +11,12 @@ import { PLOT_CONFIG, layout, plotlyReady } from "./plot.js";
 import { initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
 const HORIZON_DAYS = 365;
-const CHART_ROWS = 40;
+const MAX_LIMIT = 5000; // the list's largest page
+const ROWS_STEP = shared.fleetRows; // heads a page: the table holds what the viewer asked for
 
-const ROWS_STEP = 200;
 const state = {
-  heads: [], jobs: [], q: "", site: "", status: "", stale: false, sort: "due", alertsOnly: false,
-  shown: ROWS_STEP,
+  heads: [], total: 0, summary: null, jobs: [], q: "", site: "", status: "", stale: false,
+  sort: "due", alertsOnly: false,
 };
 
 function readUrl() {
@@ -41,28 +42,25 @@ function writeUrl() {
   renderDownloads();
 }
 
-/** CSV of the heads the filters select (server-side filters: site, status, stale, q). */
+/** The list's path for the filters and order on screen (the server filters and sorts). */
+function listPath(offset, limit) {
+  const query = { sort: state.sort };
+  if (state.site) query.site = state.site;
+  if (state.status) query.status = state.status;
+  if (state.stale) query.stale = "true";
+  if (state.alertsOnly) query.alerts = "true";
+  if (state.q.trim()) query.q = state.q.trim();
+  Object.assign(query, { limit, offset });
+  return shared.fleetListPath(query);
+}
+
+/** CSV of the heads the filters select, in the order on screen. */
 function renderDownloads() {
   const el = document.getElementById("fleet-downloads");
   if (!state.available?.csv) return;
-  const p = new URLSearchParams({ limit: "5000" });
-  if (state.site) p.set("site", state.site);
-  if (state.status) p.set("status", state.status);
-  if (state.stale) p.set("stale", "true");
-  if (state.q.trim()) p.set("q", state.q.trim());
-  const links = [{ kind: "csv", label: t("exports.csv_heads"), href: csvHref(`/api/v1/heads?${p}`) }];
+  const links = [{ kind: "csv", label: t("exports.csv_heads"), href: csvHref(listPath(0, MAX_LIMIT)) }];
   if (state.available.jobs) links.push({ kind: "csv", label: t("exports.csv_jobs"), href: csvHref("/api/v1/jobs?status=open&limit=1000") });
   setHtml(el, html`${t("exports.label")} ${downloadsHtml(links)}`);
-}
-
-async function loadHeads() {
-  const heads = [];
-  for (let offset = 0; ; offset += shared.headsPageSize) {
-    const page = await api(shared.headsPath(offset));
-    heads.push(...page.items);
-    if (heads.length >= page.total || page.items.length === 0) break;
-  }
-  return heads;
 }
 
 /** When an axis needs its adjustment: now if overdue, else its P50; unknown last. */
@@ -71,38 +69,46 @@ function axisDueMs(axis, now) {
   return axis.due_p50 ? Date.parse(axis.due_p50) : Infinity;
 }
 
-function headDueMs(head, now) {
-  return Math.min(...head.axes.map((a) => axisDueMs(a, now)), Infinity);
+let query = 0; // the newest list request: an older answer arriving late is dropped
+
+/** Heads ``offset`` … ``offset + count`` of the list (in pages of at most MAX_LIMIT), or null
+ *  when a newer request superseded this one. */
+async function fetchHeads(offset, count) {
+  const mine = ++query;
+  const body = document.getElementById("fleet-body");
+  body.dataset.loading = "1";
+  const heads = [];
+  let total = 0;
+  try {
+    for (let at = offset; at < offset + count; at += MAX_LIMIT) {
+      const page = await api(listPath(at, Math.min(MAX_LIMIT, offset + count - at)));
+      heads.push(...page.items);
+      total = page.total;
+      if (offset + heads.length >= total || page.items.length === 0) break;
+    }
+  } finally {
+    if (mine === query) delete body.dataset.loading;
+  }
+  return mine === query ? { heads, total } : null;
 }
 
-function headLoad(head) {
-  let worst = -Infinity;
-  for (const a of head.axes) {
-    if (a.backlash_deg !== null && a.limit_deg) worst = Math.max(worst, a.backlash_deg / a.limit_deg);
-  }
-  return worst;
+/** The first rows for the filters (or as many as are shown, ``keepShown``), then the table. */
+async function reloadTable({ keepShown = false } = {}) {
+  writeUrl();
+  const count = keepShown ? Math.max(state.heads.length, ROWS_STEP) : ROWS_STEP;
+  const got = await fetchHeads(0, count);
+  if (!got) return;
+  state.heads = got.heads;
+  state.total = got.total;
+  renderTable();
 }
 
-function visibleHeads() {
-  const now = Date.now();
-  const q = state.q.trim().toLowerCase();
-  const heads = state.heads.filter(
-    (h) =>
-      (!q || h.serial.toLowerCase().includes(q) || h.name.toLowerCase().includes(q) ||
-        h.machine.toLowerCase().includes(q)) &&
-      (!state.site || h.site === state.site) &&
-      (!state.status || h.status === state.status) &&
-      (!state.alertsOnly || h.axes.some((a) => a.open_alerts > 0)) &&
-      (!state.stale || h.stale),
-  );
-  const bySerial = (a, b) => (a.serial < b.serial ? -1 : a.serial > b.serial ? 1 : 0);
-  if (state.sort === "serial") heads.sort(bySerial);
-  else if (state.sort === "backlash") heads.sort((a, b) => headLoad(b) - headLoad(a) || bySerial(a, b));
-  else {
-    const key = new Map(heads.map((h) => [h, headDueMs(h, now)]));
-    heads.sort((a, b) => key.get(a) - key.get(b) || STATUS_RANK[b.status] - STATUS_RANK[a.status] || bySerial(a, b));
-  }
-  return heads;
+async function showMore(count) {
+  const got = await fetchHeads(state.heads.length, count);
+  if (!got) return;
+  state.heads = state.heads.concat(got.heads);
+  state.total = got.total;
+  renderTable();
 }
 
 function axisCells(axis, serial) {
@@ -133,67 +139,56 @@ function headRows(head) {
   });
 }
 
-function renderTable({ keepShown = false } = {}) {
-  if (!keepShown) state.shown = ROWS_STEP;
-  const heads = visibleHeads();
-  // A few hundred heads at a time: the first rows are the ones due soonest, and a table of
-  // thousands of rows costs seconds of layout.
-  const shown = heads.slice(0, state.shown);
-  setHtml(document.getElementById("fleet-body"), html`${shown.map(headRows)}`);
+function renderTable() {
+  const heads = state.heads;
+  setHtml(document.getElementById("fleet-body"), html`${heads.map(headRows)}`);
   const more = document.getElementById("more");
-  more.classList.toggle("hidden", shown.length >= heads.length);
-  more.querySelector("span").textContent = t("fleet.showing", { shown: shown.length, n: heads.length });
-  document.getElementById("empty").classList.toggle("hidden", heads.length > 0);
-  document.getElementById("counts").textContent = t("fleet.counts", { shown: heads.length, n: state.heads.length });
+  more.classList.toggle("hidden", heads.length >= state.total);
+  more.querySelector("span").textContent = t("fleet.showing", { shown: heads.length, n: state.total });
+  document.getElementById("empty").classList.toggle("hidden", state.total > 0);
+  const n = state.summary ? state.summary.heads : state.total;
+  document.getElementById("counts").textContent = t("fleet.counts", { shown: state.total, n });
   const u = angleUnit(1);
   for (const el of document.querySelectorAll(".unit-label")) el.textContent = `(${u.label.trim()})`;
-  writeUrl();
+}
+
+/** Heads per status over the fleet (the server's counts); a chip filters the table by it. */
+function renderTotals() {
+  const el = document.getElementById("fleet-totals");
+  const by = state.summary.by_status;
+  setHtml(el, html`<span class="label">${t("fleet.totals")}</span> ${STATUSES.filter((s) => by[s]).map(
+    (s) => html`<button type="button" class="total${state.status === s ? " on" : ""}" data-status="${s}" aria-pressed="${state.status === s}">${chipHtml(s)} <span class="n">${num(by[s], 0)}</span></button>`,
+  )}`);
 }
 
 function renderSites() {
   const select = document.getElementById("f-site");
-  const sites = [...new Set(state.heads.map((h) => h.site).filter(Boolean))].sort();
+  const sites = state.summary.sites;
   setHtml(select, html`<option value="">${t("fleet.all_sites")}</option>${
     sites.map((s) => html`<option value="${s}">${s}</option>`)}`);
   select.value = sites.includes(state.site) ? state.site : "";
 }
 
-/** Axes for the due-date chart: due (P50) or overdue within the next 12 months, soonest first. */
-function chartRows(heads, now) {
-  const end = now + HORIZON_DAYS * DAY_MS;
+/** Axes for the due-date chart: the server's soonest due (P50) or overdue within 12 months. */
+function chartRows(due, now) {
   const jobsByAxis = new Map();
   // The soonest open job of each axis.
   for (const job of [...state.jobs].sort((a, b) => Date.parse(a.planned_for) - Date.parse(b.planned_for))) {
     const key = `${job.serial} ${job.axis}`;
     if (!jobsByAxis.has(key)) jobsByAxis.set(key, job);
   }
-  const rows = [];
-  let later = 0;
-  let unknown = 0;
-  for (const head of heads) {
-    for (const axis of head.axes) {
-      const key = `${head.serial} ${axis.name}`;
-      const due = axisDueMs(axis, now);
-      if (!Number.isFinite(due)) {
-        unknown += 1;
-        continue;
-      }
-      if (due > end) {
-        later += 1;
-        continue;
-      }
-      rows.push({ key, serial: head.serial, axis, due, job: jobsByAxis.get(key) || null });
-    }
-  }
-  rows.sort((a, b) => a.due - b.due || (a.key < b.key ? -1 : 1));
-  return { rows: rows.slice(0, CHART_ROWS), more: Math.max(rows.length - CHART_ROWS, 0), later, unknown };
+  const rows = due.axes.map((axis) => {
+    const key = `${axis.serial} ${axis.name}`;
+    return { key, serial: axis.serial, axis, due: axisDueMs(axis, now), job: jobsByAxis.get(key) || null };
+  });
+  return { rows, more: due.more, later: due.later, unknown: due.unknown };
 }
 
 async function renderTimeline() {
   const Plotly = await plotlyReady();
   const now = Date.now();
   const end = now + HORIZON_DAYS * DAY_MS;
-  const { rows, more, later, unknown } = chartRows(state.heads, now);
+  const { rows, more, later, unknown } = chartRows(state.summary.due, now);
   const el = document.getElementById("timeline");
   el.style.height = `${Math.max(160, 70 + 22 * rows.length)}px`;
   const clip = (ms) => new Date(Math.min(Math.max(ms, now), end)).toISOString();
@@ -261,7 +256,7 @@ function bindFilters() {
   const alerts = document.getElementById("f-alerts");
   const stale = document.getElementById("f-stale");
   stale.checked = state.stale;
-  stale.addEventListener("change", () => { state.stale = stale.checked; renderTable(); });
+  stale.addEventListener("change", () => { state.stale = stale.checked; reloadTable(); });
   q.value = state.q;
   status.value = state.status;
   sort.value = state.sort;
@@ -269,57 +264,58 @@ function bindFilters() {
   let timer;
   q.addEventListener("input", () => {
     clearTimeout(timer);
-    timer = setTimeout(() => { state.q = q.value; renderTable(); }, 120);
+    timer = setTimeout(() => { state.q = q.value; reloadTable(); }, 120);
   });
-  site.addEventListener("change", () => { state.site = site.value; renderTable(); });
-  status.addEventListener("change", () => { state.status = status.value; renderTable(); });
-  sort.addEventListener("change", () => { state.sort = sort.value; renderTable(); });
-  alerts.addEventListener("change", () => { state.alertsOnly = alerts.checked; renderTable(); });
+  site.addEventListener("change", () => { state.site = site.value; reloadTable(); });
+  status.addEventListener("change", () => { state.status = status.value; renderTotals(); reloadTable(); });
+  sort.addEventListener("change", () => { state.sort = sort.value; reloadTable(); });
+  alerts.addEventListener("change", () => { state.alertsOnly = alerts.checked; reloadTable(); });
   document.getElementById("f-clear").addEventListener("click", () => {
     Object.assign(state, { q: "", site: "", status: "", sort: "due", alertsOnly: false, stale: false });
     q.value = ""; site.value = ""; status.value = ""; sort.value = "due"; alerts.checked = false;
     stale.checked = false;
-    renderTable();
+    renderTotals();
+    reloadTable();
   });
   document.getElementById("filters").addEventListener("submit", (e) => e.preventDefault());
-  document.getElementById("more-next").addEventListener("click", () => {
-    state.shown += ROWS_STEP;
-    renderTable({ keepShown: true });
-  });
-  document.getElementById("more-all").addEventListener("click", () => {
-    state.shown = Infinity;
-    renderTable({ keepShown: true });
+  document.getElementById("more-next").addEventListener("click", () => showMore(ROWS_STEP));
+  document.getElementById("more-all").addEventListener("click", () => showMore(state.total - state.heads.length));
+  document.getElementById("fleet-totals").addEventListener("click", (event) => {
+    const chip = event.target.closest("button[data-status]");
+    if (!chip) return;
+    state.status = state.status === chip.dataset.status ? "" : chip.dataset.status;
+    status.value = state.status;
+    renderTotals();
+    reloadTable();
   });
 }
 
-// Live: an alert event re-reads that head (its counts and, after a reading, its status).
-const pending = new Set();
+async function loadSummary() {
+  state.summary = await api(shared.fleetSummaryPath);
+}
+
+// Live: alert events re-read the rows on screen and the aggregates (a reading may move a head
+// in the order, its status and the counts), at most every half second.
 let liveTimer;
 function onAlert({ alert }) {
   if (!alert || !alert.serial) return;
-  pending.add(alert.serial);
   clearTimeout(liveTimer);
   liveTimer = setTimeout(async () => {
-    const serials = [...pending];
-    pending.clear();
-    for (const serial of serials) {
-      try {
-        const head = await api(`/api/v1/heads/${encodeURIComponent(serial)}`);
-        const i = state.heads.findIndex((h) => h.serial === serial);
-        if (i >= 0) state.heads[i] = head;
-        else state.heads.push(head);
-      } catch {
-        // The head may have gone; the next full load will tell.
-      }
+    try {
+      await Promise.all([loadSummary(), reloadTable({ keepShown: true })]);
+    } catch {
+      return; // the next event or a reload will tell
     }
-    renderTable({ keepShown: true });
+    renderTotals();
+    renderTable();
     renderTimeline();
-  }, 250);
+  }, 500);
 }
 
 async function main() {
   readUrl();
-  const headsPromise = loadHeads();
+  const first = fetchHeads(0, ROWS_STEP);
+  const summary = loadSummary();
   const available = features();
   const jobsPromise = available.then((f) => (f.jobs ? api("/api/v1/jobs?status=open&limit=1000") : null))
     .catch(() => null);
@@ -328,7 +324,9 @@ async function main() {
   initShell({ crumbs: [{ label: t("fleet.title") }] });
   bindFilters();
   try {
-    state.heads = await headsPromise;
+    const got = await first;
+    await summary;
+    if (got) Object.assign(state, { heads: got.heads, total: got.total });
     state.jobs = (await jobsPromise)?.items || [];
     state.available = await available;
   } catch (error) {
@@ -337,13 +335,15 @@ async function main() {
     return;
   }
   renderSites();
+  renderTotals();
   renderTable();
+  writeUrl();
   try {
     await renderTimeline();
   } catch (error) {
     showBanner(t("fleet.chart_failed", { error: describeError(error) }));
   }
-  window.addEventListener("shimcast:unit", () => renderTable({ keepShown: true }));
+  window.addEventListener("shimcast:unit", () => renderTable());
   onAlertEvent(onAlert);
   markReady();
 }

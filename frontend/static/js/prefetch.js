@@ -4,16 +4,18 @@
 // the sessionStorage key of the API key, the page's serial and axis, and the paths of the reads.
 (function () {
   var parts = location.pathname.split("/");
-  var HEADS_PAGE_SIZE = 5000;
   var pages = {
     keyStorage: "shimcast.apiKey",
-    headsPageSize: HEADS_PAGE_SIZE,
+    /** Heads a page of the fleet table, and the aggregates beside it (fleet.js). */
+    fleetRows: 200,
+    fleetSummaryPath: "/api/v1/fleet/summary?due_limit=40&horizon_days=365",
+    /** The fleet list for a query object (its keys in order: the same object, the same path). */
+    fleetListPath: function (query) {
+      return "/api/v1/heads?" + new URLSearchParams(query).toString();
+    },
     /** The serial and axis of this page's address (/heads/{serial}/axes/{axis}), decoded. */
     serial: decodeURIComponent(parts[2] || ""),
     axis: decodeURIComponent(parts[4] || ""),
-    headsPath: function (offset) {
-      return "/api/v1/heads?limit=" + HEADS_PAGE_SIZE + "&offset=" + offset;
-    },
     headPath: function (serial) {
       return "/api/v1/heads/" + encodeURIComponent(serial);
     },
@@ -29,7 +31,12 @@
 
   var page = document.currentScript.dataset.page;
   var paths = [];
-  if (page === "fleet") paths = [pages.headsPath(0)];
+  if (page === "fleet") {
+    // fleet.js's first reads: the aggregates, and the first page in the default order when the
+    // address holds no filters.
+    paths = [pages.fleetSummaryPath];
+    if (!location.search) paths.push(pages.fleetListPath({ sort: "due", limit: pages.fleetRows, offset: 0 }));
+  }
   if (page === "head" && pages.serial) paths = [pages.headPath(pages.serial)];
   if (page === "axis" && pages.serial && pages.axis) {
     var reads = pages.axisReads(pages.axisPath(pages.serial, pages.axis));

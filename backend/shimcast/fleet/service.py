@@ -15,7 +15,7 @@ from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, ge
 from shimcast.database import UTCDateTime
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.estimates.models import AxisEstimate
-from shimcast.estimates.summary import SUMMARY_FIELDS, EstimateSummary, summary_of
+from shimcast.estimates.summary import SUMMARY_FIELDS, summary_of
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
 from shimcast.paging import page_of
@@ -169,25 +169,33 @@ def is_stale(last_measured_at: datetime | None, now: datetime, interval_days: fl
     return now - last_measured_at > timedelta(days=interval_days)
 
 
+SHOWN = tuple(name for name in AxisSummary.model_fields if name in SUMMARY)
+"""The summary fields an axis line shows, in the line's field order."""
+
+
 def axis_summary(
     name: str,
     limit_deg: float,
-    summary: EstimateSummary,
+    summary,
     open_alerts: int,
     stale_after_days: float,
     wheel_pitch_radius_mm: float,
     now: datetime,
-) -> AxisSummary:
-    """An axis's line in the fleet and head views: its estimate summary and what is beside it."""
-    shown = {name: getattr(summary, name) for name in AxisSummary.model_fields if name in SUMMARY}
-    return AxisSummary(
-        **shown,
+) -> dict:
+    """An axis's line in the fleet and head views (``AxisSummary``'s fields, as a dict): its
+    estimate summary (an ``EstimateSummary``, or a row holding its columns) and what is beside
+    it. Built as a dict, not a model: the fleet list makes hundreds per page and the response
+    model checks them once."""
+    line = {field: getattr(summary, field) for field in SHOWN}
+    line["status"] = line["status"] or "unknown"
+    line.update(
         name=name,
         limit_deg=limit_deg,
         open_alerts=open_alerts,
-        stale=is_stale(summary.last_measured_at, now, stale_after_days),
+        stale=is_stale(line["last_measured_at"], now, stale_after_days),
         wheel_pitch_radius_mm=wheel_pitch_radius_mm,
     )
+    return line
 
 
 def axis_view(session: Session, axis: Axis, settings: Settings) -> dict:
@@ -203,7 +211,7 @@ def axis_view(session: Session, axis: Axis, settings: Settings) -> dict:
         datetime.now(UTC),
     )
     return {
-        **line.model_dump(),
+        **line,
         "serial": axis.head.serial,
         "n_readings": summary.n_readings,
         "drive": drive_out(axis),
@@ -279,16 +287,17 @@ def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
         r_p_mm = row.wheel_pitch_radius_mm
         if r_p_mm is None:
             r_p_mm = default_wheel_pitch_radius_mm(row.lead_mm, row.worm_starts, row.wheel_teeth)
-        line = axis_summary(
-            row.axis,
-            row.backlash_limit_deg,
-            summary_of(row),
-            row.open_alerts,
-            settings.stale_after_days_for(row.site),
-            r_p_mm,
-            now,
+        heads[-1]["axes"].append(
+            axis_summary(
+                row.axis,
+                row.backlash_limit_deg,
+                row,  # the summary columns, read as they are
+                row.open_alerts,
+                settings.stale_after_days_for(row.site),
+                r_p_mm,
+                now,
+            )
         )
-        heads[-1]["axes"].append(line.model_dump())
     for head in heads:
         head["status"] = worst_status(axis["status"] for axis in head["axes"])
         head["stale"] = any(axis["stale"] for axis in head["axes"])

@@ -534,7 +534,10 @@ def test_markup_in_a_serial_site_note_or_job_is_text(tab, server):
 
 
 FIRST_READS = {
-    "fleet": ["/api/v1/heads?limit=5000&offset=0"],
+    "fleet": [
+        "/api/v1/fleet/summary?due_limit=40&horizon_days=365",
+        "/api/v1/heads?sort=due&limit=200&offset=0",
+    ],
     "head": ["/api/v1/heads/DSH-0001"],
     "axis": [
         "/api/v1/heads/DSH-0001/axes/A",

@@ -26,21 +26,26 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import math
 import multiprocessing
 import os
 import time
-from datetime import UTC, datetime
+from datetime import UTC, datetime, timedelta
+from typing import NamedTuple
 
 import numpy as np
 from sqlalchemy import insert, select
+from sqlalchemy.orm import selectinload
 
 from shimcast import pipeline
 from shimcast.core.estimation import DEFAULT_METHOD_SIGMA_DEG
 from shimcast.core.mechanics import WormDrive, shim_delta_mm
 from shimcast.database import make_engine, make_sessionmaker
+from shimcast.estimates import service as estimates_service
 from shimcast.estimates.adapters import current_params
 from shimcast.estimates.models import AxisEstimate
+from shimcast.estimates.summary import SUMMARY_FIELDS
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
 from shimcast.measurements.bulk import CurrentBatch
 from shimcast.measurements.models import ShimAdjustment
@@ -187,6 +192,95 @@ def _estimate_worker(database_url: str, axis_ids: list[int]) -> int:
     return len(axis_ids)
 
 
+class _Row(NamedTuple):
+    """A reading or adjustment as the adapters read it (``to_reading``, ``to_adjustment``)."""
+
+    measured_at: datetime | None = None
+    backlash_deg: float | None = None
+    method: str | None = None
+    temperature_c: float | None = None
+    performed_at: datetime | None = None
+    shim_change_mm: float | None = None
+    backlash_after_deg: float | None = None
+
+
+EPOCH = datetime(1970, 1, 1, tzinfo=UTC)
+
+
+def _micros(t_day: np.ndarray) -> np.ndarray:
+    """Days since the epoch as whole microseconds: the times COPY stores (``_iso_utc``)."""
+    return np.round(np.asarray(t_day) * SECONDS_PER_DAY * 1e6).astype(np.int64)
+
+
+def _bulk_estimate_worker(job) -> list[tuple]:
+    """Estimate rows of a chunk of axes from their rows in memory: ``estimates.service.replay``
+    (the filter over the whole history, as ``rerun_axis`` runs it) and ``estimate_values`` (what
+    ``rerun_axis`` stores). Returns COPY tuples in ``ESTIMATE_COLUMNS`` order."""
+    axes, params, now = job
+    out = []
+    for axis_id, drive, micros, z, methods, temps, adjustments in axes:
+        axis = Axis(id=axis_id, name="A", **drive)
+        readings = [
+            _Row(EPOCH + timedelta(microseconds=int(us)), value, method, None if t != t else t)
+            for us, value, method, t in zip(
+                micros.tolist(), z.tolist(), methods, temps.tolist(), strict=True
+            )
+        ]
+        shims = [
+            _Row(
+                performed_at=a["performed_at"],
+                shim_change_mm=a["shim_change_mm"],
+                backlash_after_deg=a["backlash_after_deg"],
+            )
+            for a in sorted(adjustments, key=lambda a: a["performed_at"])
+        ]
+        state, _, _ = estimates_service.replay(axis, readings, shims, params)
+        last = readings[-1].measured_at if readings else None
+        values, _ = estimates_service.estimate_values(axis, state, params, now, last)
+        values["filter_state"] = json.dumps(values["filter_state"])
+        out.append((axis_id, *(values[c] for c in ESTIMATE_COLUMNS[1:-1]), now))
+    return out
+
+
+def bulk_estimates(database_url: str, payload: list, workers: int) -> int:
+    """Write every axis's estimate row by COPY, computed from the rows in memory in ``workers``
+    processes (``_bulk_estimate_worker``), then judge every axis on it (``pipeline.judge_stored``,
+    a batch at a time), so the open alerts are those the API's path would have left."""
+    engine = make_engine(database_url)
+    with make_sessionmaker(engine)() as session:
+        params = current_params(session)
+    now = datetime.now(UTC)
+    size = 200
+    jobs = [(payload[i : i + size], params, now) for i in range(0, len(payload), size)]
+    if workers > 1:
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            chunks = pool.map(_bulk_estimate_worker, jobs)
+    else:
+        chunks = [_bulk_estimate_worker(job) for job in jobs]
+    with engine.begin() as connection:
+        cursor = connection.connection.dbapi_connection.cursor()
+        with cursor.copy(f"COPY axis_estimates ({', '.join(ESTIMATE_COLUMNS)}) FROM STDIN") as copy:
+            for rows in chunks:
+                for row in rows:
+                    copy.write_row(row)
+    axis_ids = [entry[0] for entry in payload]
+    with make_sessionmaker(engine)() as session:
+        for i in range(0, len(axis_ids), 1000):
+            axes = session.scalars(
+                select(Axis)
+                .where(Axis.id.in_(axis_ids[i : i + 1000]))
+                .options(selectinload(Axis.head))
+            ).all()
+            pipeline.judge_stored(session, list(axes))
+            session.commit()
+            session.expunge_all()
+    engine.dispose()
+    return len(axis_ids)
+
+
+ESTIMATE_COLUMNS = ("axis_id", "filter_state", "as_of", *SUMMARY_FIELDS, "updated_at")
+
+
 def estimate_all(database_url: str, axis_ids: list[int], workers: int) -> None:
     """Run ``pipeline.rerun_axis`` on every axis, split over ``workers`` forked processes."""
     if workers <= 1:
@@ -289,12 +383,15 @@ def generate_fleet(
     migrate: bool = True,
     timings: dict | None = None,
     verbose: bool = True,
+    bulk: bool = False,
 ) -> list[str]:
     """Write ``n_heads`` heads (A and C axes) with ``years`` of weekly history; return serials.
 
     ``end`` (default now) is the time the histories run up to. ``workers`` processes run the
     filter (default: the number of cores; 1 on SQLite, which has one writer). ``timings``, if
-    given, receives the seconds of each phase.
+    given, receives the seconds of each phase. ``bulk`` (PostgreSQL): estimate rows computed
+    from the rows in memory and written by COPY (``bulk_estimates``) instead of
+    ``pipeline.rerun_axis`` reading each axis back.
     """
     phases: dict[str, float] = {} if timings is None else timings
     clock = time.perf_counter()
@@ -345,18 +442,22 @@ def generate_fleet(
                 select(Axis.id, Axis.head_id, Axis.name)
             )
         }
-        connection.execute(
-            insert(AxisEstimate),
-            [
-                {
-                    "axis_id": axis_id,
-                    "n_readings": 0,
-                    "status": "unknown",
-                    "updated_at": now,
-                }
-                for axis_id in axis_ids.values()
-            ],
-        )
+        bulk = bulk and is_pg
+        if not bulk:
+            connection.execute(
+                insert(AxisEstimate),
+                [
+                    {
+                        "axis_id": axis_id,
+                        "n_readings": 0,
+                        "status": "unknown",
+                        "updated_at": now,
+                    }
+                    for axis_id in axis_ids.values()
+                ],
+            )
+        drives = {(row["head_id"], row["name"]): row for row in axis_rows}
+        payload = []
         ids, t_all, z_all, methods_all, temps_all, adjustment_rows = [], [], [], [], [], []
         for key, (t_day, z, methods, temps, adjustments, _shim) in sims.items():
             axis_id = axis_ids[key]
@@ -365,6 +466,7 @@ def generate_fleet(
             z_all.append(z)
             methods_all.extend(methods)
             temps_all.append(temps)
+            first_adjustment = len(adjustment_rows)
             for adjustment in adjustments:
                 adjustment_rows.append(
                     {
@@ -379,6 +481,19 @@ def generate_fleet(
                         "note": "fleetgen",
                         "created_at": now,
                     }
+                )
+            if bulk:
+                drive_values = {f: drives[key][f] for f in DRIVE_FIELDS}
+                payload.append(
+                    (
+                        axis_id,
+                        drive_values,
+                        _micros(t_day),
+                        z,
+                        methods,
+                        temps,
+                        adjustment_rows[first_adjustment:],
+                    )
                 )
         t_cat, z_cat, temps_cat = map(np.concatenate, (t_all, z_all, temps_all))
         write = _copy_readings_pg if is_pg else _insert_readings_sqlite
@@ -401,11 +516,15 @@ def generate_fleet(
     clock_estimate = time.perf_counter()
     if workers is None:
         workers = (os.cpu_count() or 1) if is_pg else 1
-    estimate_all(database_url, sorted(axis_ids.values()), workers)
+    if bulk:
+        bulk_estimates(database_url, sorted(payload, key=lambda entry: entry[0]), workers)
+    else:
+        estimate_all(database_url, sorted(axis_ids.values()), workers)
     phases["estimate_s"] = time.perf_counter() - clock_estimate
+    how = "bulk estimates (replay in memory, COPY, judge)" if bulk else "pipeline.rerun_axis"
     _log(
         verbose,
-        f"fleetgen: pipeline.rerun_axis on {len(axis_ids)} axes with {workers} process(es) in "
+        f"fleetgen: {how} on {len(axis_ids)} axes with {workers} process(es) in "
         f"{phases['estimate_s']:.1f} s ({phases['estimate_s'] / max(n_readings, 1) * 1e6:.0f} "
         f"µs wall per reading)",
     )

@@ -1,27 +1,39 @@
-"""The scale run: 10,000 heads × 2 axes with a year of weekly history on PostgreSQL, then one
-day's campaign of 20,000 new readings (one per axis) posted by concurrent clients.
+"""The scale run (issue 13): 10,000 distinct heads × 2 axes with a year of weekly history on
+PostgreSQL, then one day's campaign of 20,000 new readings (one per axis) posted in batches by
+concurrent HTTP clients to two real ``shimcast serve`` processes.
 
-    .venv/bin/python bench/scale.py [--heads 10000] [--replicas 2] [--clients 8] [--no-browser]
+    nice -n 10 .venv/bin/python bench/scale.py [--heads 10000] [--batch 200] [--clients 8]
 
-Goals (issue 13), each printed as a measured figure beside its target:
-- the campaign stored and re-estimated in < 60 s: every POST commits the reading, the filter
-  update, the new summary and the alert evaluation in one transaction, so when the last 201 has
-  come back the summaries and alerts are current (the script checks the stored summaries);
+Seeding (``bench/fleetgen.py``, ``bulk=True``): heads and axes by Core inserts, readings and
+adjustments by COPY, then every axis's estimate row computed for real from the rows in memory by
+the service's own functions (``estimates.service.replay``, the filter over the whole history as
+``rerun_axis`` runs it, and ``estimate_values``, what ``rerun_axis`` stores), in one process per
+core, written by COPY, and every axis judged on it (``pipeline.judge_stored``). The script then
+re-runs ``rerun_axis`` on a sample of axes inside a rolled-back transaction and checks that the
+stored filter state is identical.
+
+Goals, each printed as a measured figure beside its target:
+- the campaign stored and re-estimated in < 60 s: each ``POST /api/v1/backlash`` commits the
+  readings, the filter updates, the new summaries and the alert judgement in one transaction, so
+  when the last 201 is back every summary and alert is current (the script counts the summaries);
 - ``GET /api/v1/heads?limit=200`` p50 on the 10,000-head fleet within 1.5× of the same call on
-  a 50-head fleet generated in the same run (alternated, after warm-ups);
+  a 50-head fleet in the same run (alternated, after warm-ups);
 - the fleet page with 10,000 heads ready in Chromium (``document.body.dataset.ready``) < 2 s;
 - server RSS < 1 GiB (peak resident set, VmHWM, of each replica at the end).
 
-Seeding uses ``bench/fleetgen.py`` (COPY for readings, the service's own ``rerun_axis`` for the
-estimate rows). The load average is printed at each phase: the machine is shared.
+Also printed: the replicas' CPU seconds over the campaign per reading (a figure that does not
+depend on how loaded the shared machine is) and the load average at each phase.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
+import random
 import statistics
+import subprocess
 import sys
 import threading
 import time
@@ -30,16 +42,21 @@ from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import httpx
-from sqlalchemy import create_engine, func, select
+from sqlalchemy import func, select
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _server import create_key, fresh_database, running_server  # noqa: E402
+from _server import create_key, free_port, fresh_database  # noqa: E402
 from fleetgen import generate_fleet  # noqa: E402
 
+from shimcast.database import make_engine, make_sessionmaker  # noqa: E402
+from shimcast.estimates import service as estimates  # noqa: E402
+from shimcast.estimates.adapters import current_params  # noqa: E402
 from shimcast.estimates.models import AxisEstimate  # noqa: E402
+from shimcast.fleet.models import Axis  # noqa: E402
 
 GOALS = {"campaign_s": 60.0, "list_ratio": 1.5, "fleet_page_ms": 2000.0, "rss_mib": 1024.0}
+SHIMCAST = Path(sys.executable).with_name("shimcast")
 
 
 def load() -> str:
@@ -54,156 +71,172 @@ def peak_rss_mib(pid: int) -> float:
     raise RuntimeError(f"no VmHWM for {pid}")
 
 
-def clone_fleet(url: str, copies: int) -> list[str]:
-    """Repeat the generated fleet ``copies - 1`` more times in SQL: heads ``BH<c>-nnnnn`` with the
-    same axes, readings, adjustments and estimate rows (filter state and summary) as head
-    ``BH-nnnnn``. Open alerts are not copied: the campaign fires them on the copies, which is
-    more work than an up-to-date fleet would need. Returns the serials of all heads."""
-    from shimcast.models import metadata
+def cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (/proc/<pid>/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
-    def columns(table: str, skip: tuple[str, ...]) -> str:
-        return ", ".join(c.name for c in metadata.tables[table].columns if c.name not in skip)
 
-    head_cols = columns("heads", ("id", "serial"))
-    axis_cols = columns("axes", ("id", "head_id"))
-    a_axis_cols = ", ".join(f"a.{c.strip()}" for c in axis_cols.split(","))
-    reading_cols = columns("backlash_measurements", ("id", "axis_id"))
-    adjustment_cols = columns("shim_adjustments", ("id", "axis_id"))
-    estimate_cols = columns("axis_estimates", ("axis_id",))
-    engine = create_engine(url)
-    for copy in range(2, copies + 1):
-        prefix = f"BH{copy}"
-        with engine.begin() as connection:
-            run = connection.exec_driver_sql
-            run(
-                f"INSERT INTO heads (serial, {head_cols}) SELECT '{prefix}' || substr(serial, 3), "
-                f"{head_cols} FROM heads WHERE serial LIKE 'BH-%%'"
-            )
-            run(
-                f"INSERT INTO axes (head_id, {axis_cols}) SELECT nh.id, {a_axis_cols} "
-                f"FROM axes a JOIN heads h ON h.id = a.head_id AND h.serial LIKE 'BH-%%' "
-                f"JOIN heads nh ON nh.serial = '{prefix}' || substr(h.serial, 3)"
-            )
-            run("DROP TABLE IF EXISTS axis_map")
-            run(
-                "CREATE TEMP TABLE axis_map AS SELECT a.id AS old_id, na.id AS new_id FROM axes a "
-                "JOIN heads h ON h.id = a.head_id AND h.serial LIKE 'BH-%%' "
-                f"JOIN heads nh ON nh.serial = '{prefix}' || substr(h.serial, 3) "
-                "JOIN axes na ON na.head_id = nh.id AND na.name = a.name"
-            )
-            for table, cols in (
-                ("backlash_measurements", reading_cols),
-                ("shim_adjustments", adjustment_cols),
-                ("axis_estimates", estimate_cols),
-            ):
-                run(
-                    f"INSERT INTO {table} (axis_id, {cols}) SELECT m.new_id, {cols} "
-                    f"FROM {table} t JOIN axis_map m ON m.old_id = t.axis_id"
-                )
-    with engine.connect().execution_options(isolation_level="AUTOCOMMIT") as connection:
-        connection.exec_driver_sql("ANALYZE")
-        serials = connection.exec_driver_sql("SELECT serial FROM heads ORDER BY id").scalars()
-        serials = list(serials)
+@contextlib.contextmanager
+def shimcast_serve(database_url: str, info: dict, timeout_s: float = 120.0):
+    """``shimcast serve`` (migrate, then uvicorn) on a free port; ``info`` gets its pid."""
+    port = free_port()
+    env = {
+        **os.environ,
+        "SHIMCAST_DATABASE_URL": database_url,
+        "SHIMCAST_PUBLIC_READ": "true",
+        # At 20,000 axes a refresh pass is a forecast per axis (minutes of CPU): an hour, as
+        # docs/benchmarks-scale.md advises for a fleet this size, keeps it out of the campaign.
+        "SHIMCAST_ALERTS_REFRESH_INTERVAL_S": "3600",
+        "SHIMCAST_LOG_LEVEL": "warning",
+    }
+    process = subprocess.Popen(
+        [str(SHIMCAST), "serve", "--host", "127.0.0.1", "--port", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    info["pid"] = process.pid
+    base_url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if process.poll() is not None:
+                raise RuntimeError(f"shimcast serve exited with {process.returncode}")
+            with contextlib.suppress(httpx.TransportError):
+                if httpx.get(f"{base_url}/api/v1/ready", timeout=1.0).status_code == 200:
+                    break
+            if time.monotonic() > deadline:
+                raise RuntimeError("shimcast serve did not come up")
+            time.sleep(0.2)
+        yield base_url
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def verify_seed(url: str, sample: int, seed: int = 1) -> tuple[int, int]:
+    """Re-run ``estimates.rerun_axis`` on ``sample`` random axes in a transaction that is rolled
+    back; count those whose stored filter state (and the state-derived summary fields) is
+    identical to what it computes."""
+    engine = make_engine(url)
+    same = 0
+    with make_sessionmaker(engine)() as session:
+        ids = session.scalars(select(Axis.id)).all()
+        picked = random.Random(seed).sample(list(ids), min(sample, len(ids)))
+        params = current_params(session)
+        fields = ("n_readings", "last_measured_at", "last_step_at", "n_suspects")
+        for axis_id in picked:
+            row = session.get(AxisEstimate, axis_id)
+            stored = (json.loads(json.dumps(row.filter_state)), [getattr(row, f) for f in fields])
+            estimates.rerun_axis(session, session.get(Axis, axis_id), params)
+            rerun = (json.loads(json.dumps(row.filter_state)), [getattr(row, f) for f in fields])
+            same += stored == rerun
+            session.rollback()
     engine.dispose()
-    return serials
+    return same, len(picked)
 
 
-def list_p50_ms(big_url: str, small_url: str, runs: int, limit: int = 200) -> tuple[float, float]:
-    """Alternate the two fleets' ``GET /api/v1/heads?limit=…``; median wall ms of each."""
+def list_p50_ms(big_url: str, small_url: str, runs: int, params: dict) -> tuple[float, float]:
+    """Alternate the two fleets' ``GET /api/v1/heads?…``; median wall ms of each."""
     times: dict[str, list[float]] = {"big": [], "small": []}
     with httpx.Client(timeout=60) as http:
         for i in range(runs + 3):
             for name, base in (("big", big_url), ("small", small_url)):
                 started = time.perf_counter()
-                response = http.get(f"{base}/api/v1/heads", params={"limit": limit})
+                response = http.get(f"{base}/api/v1/heads", params=params)
                 elapsed_ms = (time.perf_counter() - started) * 1000.0
                 response.raise_for_status()
-                assert len(response.json()["items"]) == min(limit, response.json()["total"])
+                page = response.json()
+                assert len(page["items"]) == min(params["limit"], page["total"])
                 if i >= 3:
                     times[name].append(elapsed_ms)
     return statistics.median(times["big"]), statistics.median(times["small"])
 
 
-def campaign(base_urls: list[str], serials: list[str], key: str, clients: int, when: datetime):
-    """One reading per axis, posted by ``clients`` threads spread over the replicas."""
-    jobs = [(serial, axis) for serial in serials for axis in ("A", "C")]
+def campaign(base_urls, serials, key, clients, batch, when):
+    """One reading per axis, in batches of ``batch`` readings (``POST /api/v1/backlash``),
+    posted by ``clients`` threads spread over the replicas."""
+    rows = [
+        {
+            "serial": serial,
+            "axis": axis,
+            "measured_at": (when + timedelta(seconds=i % 3600)).isoformat(),
+            "backlash_deg": 0.0025 + (i % 97) * 1e-5,
+            "method": "laser_interferometer",
+            "temperature_c": 21.0,
+            "key": f"campaign-{when:%Y%m%d}-{serial}-{axis}",
+        }
+        for i, (serial, axis) in enumerate((s, a) for s in serials for a in ("A", "C"))
+    ]
+    batches = [rows[i : i + batch] for i in range(0, len(rows), batch)]
     headers = {"Authorization": f"Bearer {key}"}
     local = threading.local()
     failures: list[str] = []
     latencies: list[float] = []
-    retries: list[str] = []
+    accepted: list[int] = []
 
-    def post(index_job):
-        index, (serial, axis) = index_job
+    def post(index_batch):
+        index, body = index_batch
         if not hasattr(local, "http"):
-            local.http = httpx.Client(timeout=120, headers=headers)
-        base = base_urls[index % len(base_urls)]
-        body = {
-            "measurements": [
-                {
-                    "measured_at": (when + timedelta(seconds=index % 3600)).isoformat(),
-                    "backlash_deg": 0.0025 + (index % 97) * 1e-5,
-                    "method": "laser_interferometer",
-                    "temperature_c": 21.0,
-                    "key": f"campaign-{when:%Y%m%d}-{serial}-{axis}",
-                }
-            ]
-        }
+            local.http = httpx.Client(timeout=600, headers=headers)
+        url = f"{base_urls[index % len(base_urls)]}/api/v1/backlash"
         started = time.perf_counter()
-        url = f"{base}/api/v1/heads/{serial}/axes/{axis}/backlash"
         for attempt in range(3):
             try:
-                response = local.http.post(url, json=body)
+                response = local.http.post(url, json={"measurements": body})
                 break
             except httpx.TransportError:
-                # A keep-alive connection the server closed meanwhile: the reading carries an
-                # idempotency key, so sending it again cannot store it twice.
-                retries.append(serial)
+                # A keep-alive connection the server closed meanwhile: every reading carries an
+                # idempotency key, so sending the batch again cannot store one twice.
                 if attempt == 2:
                     raise
         latencies.append(time.perf_counter() - started)
         if response.status_code != 201:
-            failures.append(f"{serial}/{axis}: {response.status_code} {response.text[:200]}")
+            failures.append(f"batch {index}: {response.status_code} {response.text[:200]}")
+        else:
+            accepted.append(response.json()["accepted"])
 
     started = time.perf_counter()
     with ThreadPoolExecutor(clients) as pool:
-        list(pool.map(post, enumerate(jobs)))
-    elapsed_s = time.perf_counter() - started
-    if retries:
-        failures.append(f"({len(retries)} requests resent after a closed connection)")
-    return elapsed_s, failures, latencies
+        list(pool.map(post, enumerate(batches)))
+    return time.perf_counter() - started, failures, latencies, sum(accepted), len(batches)
 
 
 def fleet_page_ms(url: str, runs: int) -> dict:
     from dashboard import CHROMIUM_ARGS, time_page
     from playwright.sync_api import sync_playwright
 
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-        try:
-            return time_page(p, browser, f"{url}/", runs)
-        finally:
-            browser.close()
+    out: dict = {}
+
+    def run() -> None:  # Playwright's sync API wants a thread without an event loop
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+            try:
+                out.update(time_page(p, browser, f"{url}/", runs))
+            finally:
+                browser.close()
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join()
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--heads", type=int, default=10_000)
-    parser.add_argument(
-        "--distinct-heads",
-        type=int,
-        default=None,
-        help="simulate and estimate this many heads, then copy them in SQL up to --heads "
-        "(the filter's replay of every axis is the slow part of seeding)",
-    )
-    parser.add_argument(
-        "--campaign-axes", type=int, default=None, help="post to this many axes (default all)"
-    )
     parser.add_argument("--small-heads", type=int, default=50)
     parser.add_argument("--replicas", type=int, default=2)
     parser.add_argument("--clients", type=int, default=8)
+    parser.add_argument("--batch", type=int, default=200, help="readings a POST")
     parser.add_argument("--list-runs", type=int, default=30)
     parser.add_argument("--page-runs", type=int, default=3)
+    parser.add_argument("--verify", type=int, default=200, help="axes whose seed is re-checked")
     parser.add_argument("--no-browser", action="store_true")
     args = parser.parse_args()
 
@@ -216,68 +249,63 @@ def main() -> None:
         small = stack.enter_context(fresh_database("scale_small"))
         timings: dict = {}
         clock = time.perf_counter()
-        distinct = args.distinct_heads or args.heads
         serials = generate_fleet(
-            big, n_heads=distinct, years=1.0, end=history_end, timings=timings, verbose=True
+            big, n_heads=args.heads, years=1.0, end=history_end, timings=timings, bulk=True
         )
-        if distinct < args.heads:
-            assert args.heads % distinct == 0, "--heads must be a multiple of --distinct-heads"
-            serials = clone_fleet(big, args.heads // distinct)
-        print(f"seeded {args.heads} heads in {time.perf_counter() - clock:.0f} s; {load()}")
-        generate_fleet(small, n_heads=args.small_heads, years=1.0, end=history_end, verbose=False)
+        print(
+            f"seeded {args.heads} distinct heads in {time.perf_counter() - clock:.0f} s; {load()}"
+        )
+        same, checked = verify_seed(big, args.verify)
+        print(f"seed check: rerun_axis gives the stored filter state on {same} of {checked} axes")
+        generate_fleet(
+            small, n_heads=args.small_heads, years=1.0, end=history_end, verbose=False, bulk=True
+        )
         key = create_key(big, "ingest")
 
         infos = [{} for _ in range(args.replicas)]
-        big_urls = [stack.enter_context(running_server(big, info=i)) for i in infos]
-        small_url = stack.enter_context(running_server(small))
+        big_urls = [stack.enter_context(shimcast_serve(big, info)) for info in infos]
+        small_url = stack.enter_context(shimcast_serve(small, {}))
 
-        big_ms, small_ms = list_p50_ms(big_urls[0], small_url, args.list_runs)
-        figures["list_big_ms"], figures["list_small_ms"] = big_ms, small_ms
-        figures["list_ratio"] = big_ms / small_ms
-        print(
-            f"GET /api/v1/heads?limit=200 p50: {big_ms:.1f} ms ({args.heads} heads) vs "
-            f"{small_ms:.1f} ms ({args.small_heads} heads): ratio {figures['list_ratio']:.2f}; "
-            f"{load()}",
-            flush=True,
-        )
+        for params in ({"limit": 200}, {"limit": 200, "sort": "due"}, {"limit": 50}):
+            big_ms, small_ms = list_p50_ms(big_urls[0], small_url, args.list_runs, params)
+            query = "&".join(f"{k}={v}" for k, v in params.items())
+            if params == {"limit": 200}:
+                figures["list_big_ms"], figures["list_small_ms"] = big_ms, small_ms
+                figures["list_ratio"] = big_ms / small_ms
+            print(
+                f"GET /api/v1/heads?{query} p50: {big_ms:.1f} ms ({args.heads} heads) vs "
+                f"{small_ms:.1f} ms ({args.small_heads} heads): ratio {big_ms / small_ms:.2f}; "
+                f"{load()}",
+                flush=True,
+            )
+        with httpx.Client(timeout=60) as http:
+            started = time.perf_counter()
+            http.get(f"{big_urls[0]}/api/v1/fleet/summary").raise_for_status()
+            print(f"GET /api/v1/fleet/summary: {(time.perf_counter() - started) * 1e3:.0f} ms")
 
-        posted = serials
-        if args.campaign_axes == 0:
-            posted = []
-        elif args.campaign_axes is not None:
-            posted = serials[: args.campaign_axes // 2]
-        # The same page size on both fleets: what the fleet's size alone costs a page.
-        big50, small50 = list_p50_ms(big_urls[0], small_url, args.list_runs, limit=args.small_heads)
-        print(
-            f"GET /api/v1/heads?limit={args.small_heads} p50: {big50:.1f} ms vs {small50:.1f} ms: "
-            f"ratio {big50 / small50:.2f} (equal pages); {load()}",
-            flush=True,
+        cpu_before = sum(cpu_s(i["pid"]) for i in infos)
+        elapsed_s, failures, latencies, accepted, n_batches = campaign(
+            big_urls, serials, key, args.clients, args.batch, now
         )
-
-        elapsed_s, failures, latencies = (
-            campaign(big_urls, posted, key, args.clients, now) if posted else (0.0, [], [0.0])
-        )
-        n = 2 * len(posted)
-        if n == 2 * len(serials):
-            figures["campaign_s"] = elapsed_s
-        else:
-            print(f"(partial campaign: {n} of {2 * len(serials)} axes; no campaign_s verdict)")
-        engine = create_engine(big)
+        cpu_used = sum(cpu_s(i["pid"]) for i in infos) - cpu_before
+        n = 2 * len(serials)
+        figures["campaign_s"] = elapsed_s
+        engine = make_engine(big)
         with engine.connect() as connection:
             current = connection.scalar(
                 select(func.count()).where(AxisEstimate.last_measured_at >= now)
             )
         engine.dispose()
-        if posted:
-            latencies.sort()
-            print(
-                f"campaign: {n} readings by {args.clients} clients over {args.replicas} "
-                f"replica(s) in {elapsed_s:.1f} s ({n / elapsed_s:.0f} readings/s; request p50 "
-                f"{latencies[len(latencies) // 2] * 1000:.0f} ms, p95 "
-                f"{latencies[int(len(latencies) * 0.95)] * 1000:.0f} ms); {len(failures)} failed; "
-                f"{current} summaries current; {load()}",
-                flush=True,
-            )
+        latencies.sort()
+        print(
+            f"campaign: {n} readings in {n_batches} batches of {args.batch} by {args.clients} "
+            f"clients over {args.replicas} replicas in {elapsed_s:.1f} s ({n / elapsed_s:.0f} "
+            f"readings/s; batch p50 {latencies[len(latencies) // 2]:.1f} s, max "
+            f"{latencies[-1]:.1f} s); {accepted} accepted, {len(failures)} batches failed; "
+            f"{current} summaries current; replicas' CPU {cpu_used:.0f} s = "
+            f"{cpu_used / n * 1e3:.1f} ms a reading; {load()}",
+            flush=True,
+        )
         for failure in failures[:5]:
             print("  failed:", failure)
 

@@ -190,6 +190,13 @@ def rerun_axis(session: Session, axis: Axis, params: FilterParams | None = None)
     _judge(session, axis, estimates.rerun_axis(session, axis, params))
 
 
+def judge_stored(session: Session, axes: list[Axis]) -> None:
+    """Judge axes on their stored summaries (nothing re-derived), one pass for all of them, no
+    commit: a bulk loader that wrote the estimate rows itself opens the alerts they call for."""
+    summaries = estimates.current_summaries(session, axes)
+    _judge_many(session, list(zip(axes, summaries, strict=True)))
+
+
 def retune(session: Session) -> FilterParams:
     """Refit the filter's noise levels on the fleet, then re-run and judge every axis, one
     transaction per axis, so ingest waits for at most one axis's replay."""

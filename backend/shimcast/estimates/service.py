@@ -99,7 +99,28 @@ def summarise(
 
 def current_summary(session: Session, axis: Axis) -> EstimateSummary:
     """The stored summary as it is, with the axis's row locked (nothing re-derived)."""
-    return summary_of(estimate_row(session, axis))
+    return current_summaries(session, [axis])[0]
+
+
+def current_summaries(session: Session, axes: Sequence[Axis]) -> list[EstimateSummary]:
+    """``current_summary`` of many axes, their rows locked in one statement."""
+    rows = estimate_rows(session, axes)
+    return [summary_of(rows[axis.id]) for axis in axes]
+
+
+def estimate_values(
+    axis: Axis,
+    state: estimation.AxisFilterState | None,
+    params: estimation.FilterParams,
+    now: datetime,
+    last_measured_at: datetime | None,
+) -> tuple[dict, EstimateSummary]:
+    """The estimate row's columns for a filter state (state, ``as_of`` and the summary at
+    ``now``) and the summary itself: what ``_write_summary`` stores, for a bulk loader too."""
+    summary = summarise(state, forecast_for(axis, state, params, now), now, last_measured_at)
+    values = {"filter_state": state.to_dict() if state is not None else None, "as_of": now}
+    values.update((name, getattr(summary, name)) for name in SUMMARY_FIELDS)
+    return values, summary
 
 
 def _write_summary(
@@ -109,12 +130,9 @@ def _write_summary(
     params: estimation.FilterParams,
 ) -> EstimateSummary:
     """Store the state and its summary on the row; the summary goes on to the judge."""
-    now = utcnow()
-    summary = summarise(state, forecast_for(axis, state, params, now), now, row.last_measured_at)
-    row.filter_state = state.to_dict() if state is not None else None
-    row.as_of = now
-    for name in SUMMARY_FIELDS:
-        setattr(row, name, getattr(summary, name))
+    values, summary = estimate_values(axis, state, params, utcnow(), row.last_measured_at)
+    for name, value in values.items():
+        setattr(row, name, value)
     return summary
 
 

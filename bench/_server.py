@@ -98,24 +98,33 @@ def running_server(
     base_url = f"http://127.0.0.1:{port}"
     if info is not None:
         info["pid"] = process.pid
+    with serving(process, base_url, timeout_s):
+        yield base_url
+
+
+@contextlib.contextmanager
+def serving(
+    process: subprocess.Popen, base_url: str, timeout_s: float, path: str = "/api/v1/health"
+):
+    """Wait until the server ``process`` answers 200 at ``path``; stop it on leaving."""
     try:
         deadline = time.monotonic() + timeout_s
         while True:
             if process.poll() is not None:
                 raise RuntimeError(f"server exited with {process.returncode}")
             try:
-                if httpx.get(f"{base_url}/api/v1/health", timeout=1.0).status_code == 200:
+                if httpx.get(f"{base_url}{path}", timeout=1.0).status_code == 200:
                     break
             except httpx.TransportError:
                 pass
             if time.monotonic() > deadline:
                 raise RuntimeError("server did not come up")
             time.sleep(0.1)
-        yield base_url
+        yield
     finally:
         process.terminate()
         try:
-            process.wait(timeout=10)
+            process.wait(timeout=20)
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()

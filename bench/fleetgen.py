@@ -192,16 +192,17 @@ def _estimate_worker(database_url: str, axis_ids: list[int]) -> int:
     return len(axis_ids)
 
 
-class _Row(NamedTuple):
-    """A reading or adjustment as the adapters read it (``to_reading``, ``to_adjustment``)."""
+class _Reading(NamedTuple):  # what ``to_reading`` reads of a stored reading
+    measured_at: datetime
+    backlash_deg: float
+    method: str
+    temperature_c: float | None
 
-    measured_at: datetime | None = None
-    backlash_deg: float | None = None
-    method: str | None = None
-    temperature_c: float | None = None
-    performed_at: datetime | None = None
-    shim_change_mm: float | None = None
-    backlash_after_deg: float | None = None
+
+class _Shim(NamedTuple):  # what ``to_adjustment`` reads of a stored adjustment
+    performed_at: datetime
+    shim_change_mm: float
+    backlash_after_deg: float | None
 
 
 EPOCH = datetime(1970, 1, 1, tzinfo=UTC)
@@ -221,17 +222,13 @@ def _bulk_estimate_worker(job) -> list[tuple]:
     for axis_id, drive, micros, z, methods, temps, adjustments in axes:
         axis = Axis(id=axis_id, name="A", **drive)
         readings = [
-            _Row(EPOCH + timedelta(microseconds=int(us)), value, method, None if t != t else t)
+            _Reading(EPOCH + timedelta(microseconds=int(us)), value, method, None if t != t else t)
             for us, value, method, t in zip(
                 micros.tolist(), z.tolist(), methods, temps.tolist(), strict=True
             )
         ]
         shims = [
-            _Row(
-                performed_at=a["performed_at"],
-                shim_change_mm=a["shim_change_mm"],
-                backlash_after_deg=a["backlash_after_deg"],
-            )
+            _Shim(a["performed_at"], a["shim_change_mm"], a["backlash_after_deg"])
             for a in sorted(adjustments, key=lambda a: a["performed_at"])
         ]
         state, _, _ = estimates_service.replay(axis, readings, shims, params)

@@ -46,7 +46,7 @@ from sqlalchemy import func, select
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _server import create_key, free_port, fresh_database  # noqa: E402
+from _server import create_key, free_port, fresh_database, serving  # noqa: E402
 from fleetgen import generate_fleet  # noqa: E402
 
 from shimcast.database import make_engine, make_sessionmaker  # noqa: E402
@@ -98,25 +98,8 @@ def shimcast_serve(database_url: str, info: dict, timeout_s: float = 120.0):
     )
     info["pid"] = process.pid
     base_url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            if process.poll() is not None:
-                raise RuntimeError(f"shimcast serve exited with {process.returncode}")
-            with contextlib.suppress(httpx.TransportError):
-                if httpx.get(f"{base_url}/api/v1/ready", timeout=1.0).status_code == 200:
-                    break
-            if time.monotonic() > deadline:
-                raise RuntimeError("shimcast serve did not come up")
-            time.sleep(0.2)
+    with serving(process, base_url, timeout_s, "/api/v1/ready"):
         yield base_url
-    finally:
-        process.terminate()
-        try:
-            process.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
 
 
 def verify_seed(url: str, sample: int, seed: int = 1) -> tuple[int, int]:

@@ -6,6 +6,7 @@ SQLite file and on PostgreSQL. PostgreSQL comes from ``TEST_DATABASE_URL``
 ``SHIMCAST_REQUIRE_POSTGRES=1``, which turns a missing server into a failure.
 """
 
+import contextlib
 import os
 import shutil
 import uuid
@@ -33,15 +34,16 @@ def sqlite_template(tmp_path_factory) -> str:
     return str(path)
 
 
-@pytest.fixture(scope="session")
-def postgres_database() -> Iterator[str]:
-    """A database of its own for this test run, migrated once, dropped at the end."""
+@contextlib.contextmanager
+def _scratch_postgres(prefix: str) -> Iterator[str]:
+    """A new, empty PostgreSQL database on TEST_DATABASE_URL's server, dropped afterwards (the
+    test is skipped without that server, or fails with SHIMCAST_REQUIRE_POSTGRES=1)."""
     if not POSTGRES_URL:
         if REQUIRE_POSTGRES:
             pytest.fail("SHIMCAST_REQUIRE_POSTGRES=1 but TEST_DATABASE_URL is not set")
         pytest.skip("TEST_DATABASE_URL not set: PostgreSQL half skipped")
     server = make_url(POSTGRES_URL)
-    name = f"shimcast_test_{uuid.uuid4().hex[:10]}"
+    name = f"{prefix}_{uuid.uuid4().hex[:10]}"
     admin = create_engine(server, isolation_level="AUTOCOMMIT")
     try:
         with admin.connect() as connection:
@@ -50,12 +52,28 @@ def postgres_database() -> Iterator[str]:
         if REQUIRE_POSTGRES:
             pytest.fail(f"PostgreSQL at {server.render_as_string(hide_password=True)}: {error}")
         pytest.skip(f"PostgreSQL unreachable: {error}")
-    url = server.set(database=name).render_as_string(hide_password=False)
-    upgrade(url)
-    yield url
-    with admin.connect() as connection:
-        connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
-    admin.dispose()
+    try:
+        yield server.set(database=name).render_as_string(hide_password=False)
+    finally:
+        with admin.connect() as connection:
+            connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
+        admin.dispose()
+
+
+@pytest.fixture(scope="session")
+def postgres_database() -> Iterator[str]:
+    """A database of its own for this test run, migrated once, dropped at the end."""
+    with _scratch_postgres("shimcast_test") as url:
+        upgrade(url)
+        yield url
+
+
+@pytest.fixture
+def own_postgres_database() -> Iterator[str]:
+    """An empty PostgreSQL database for one test (not migrated), e.g. one whose schema the test
+    takes past the repository's migrations."""
+    with _scratch_postgres("shimcast_test_own") as url:
+        yield url
 
 
 def _truncate_postgres(url: str) -> None:

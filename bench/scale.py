@@ -221,6 +221,9 @@ def main() -> None:
     parser.add_argument("--page-runs", type=int, default=3)
     parser.add_argument("--verify", type=int, default=200, help="axes whose seed is re-checked")
     parser.add_argument("--no-browser", action="store_true")
+    parser.add_argument(
+        "--no-campaign", action="store_true", help="seed and measure the reads only (no POSTs)"
+    )
     args = parser.parse_args()
 
     now = datetime.now(UTC).replace(microsecond=0)
@@ -266,31 +269,32 @@ def main() -> None:
             http.get(f"{big_urls[0]}/api/v1/fleet/summary").raise_for_status()
             print(f"GET /api/v1/fleet/summary: {(time.perf_counter() - started) * 1e3:.0f} ms")
 
-        cpu_before = sum(cpu_s(i["pid"]) for i in infos)
-        elapsed_s, failures, latencies, accepted, n_batches = campaign(
-            big_urls, serials, key, args.clients, args.batch, now
-        )
-        cpu_used = sum(cpu_s(i["pid"]) for i in infos) - cpu_before
-        n = 2 * len(serials)
-        figures["campaign_s"] = elapsed_s
-        engine = make_engine(big)
-        with engine.connect() as connection:
-            current = connection.scalar(
-                select(func.count()).where(AxisEstimate.last_measured_at >= now)
+        if not args.no_campaign:
+            cpu_before = sum(cpu_s(i["pid"]) for i in infos)
+            elapsed_s, failures, latencies, accepted, n_batches = campaign(
+                big_urls, serials, key, args.clients, args.batch, now
             )
-        engine.dispose()
-        latencies.sort()
-        print(
-            f"campaign: {n} readings in {n_batches} batches of {args.batch} by {args.clients} "
-            f"clients over {args.replicas} replicas in {elapsed_s:.1f} s ({n / elapsed_s:.0f} "
-            f"readings/s; batch p50 {latencies[len(latencies) // 2]:.1f} s, max "
-            f"{latencies[-1]:.1f} s); {accepted} accepted, {len(failures)} batches failed; "
-            f"{current} summaries current; replicas' CPU {cpu_used:.0f} s = "
-            f"{cpu_used / n * 1e3:.1f} ms a reading; {load()}",
-            flush=True,
-        )
-        for failure in failures[:5]:
-            print("  failed:", failure)
+            cpu_used = sum(cpu_s(i["pid"]) for i in infos) - cpu_before
+            n = 2 * len(serials)
+            figures["campaign_s"] = elapsed_s
+            engine = make_engine(big)
+            with engine.connect() as connection:
+                current = connection.scalar(
+                    select(func.count()).where(AxisEstimate.last_measured_at >= now)
+                )
+            engine.dispose()
+            latencies.sort()
+            print(
+                f"campaign: {n} readings in {n_batches} batches of {args.batch} by {args.clients} "
+                f"clients over {args.replicas} replicas in {elapsed_s:.1f} s ({n / elapsed_s:.0f} "
+                f"readings/s; batch p50 {latencies[len(latencies) // 2]:.1f} s, max "
+                f"{latencies[-1]:.1f} s); {accepted} accepted, {len(failures)} batches failed; "
+                f"{current} summaries current; replicas' CPU {cpu_used:.0f} s = "
+                f"{cpu_used / n * 1e3:.1f} ms a reading; {load()}",
+                flush=True,
+            )
+            for failure in failures[:5]:
+                print("  failed:", failure)
 
         if not args.no_browser:
             page = fleet_page_ms(big_urls[0], args.page_runs)

@@ -359,7 +359,8 @@ def accel_label(p: FilterParams) -> str:
     return (
         f"accel p_e {p.accel_enter_probability:g} p_l {p.accel_leave_probability:g} "
         f"sigma_a {p.accel_prior_sigma_deg_per_day2:g} q_j {p.accel_q_deg2_per_day5:g} "
-        f"({p.n_fit_crossings} crossings)"
+        f"({p.n_fit_crossings} crossings), band scales by P50 lead "
+        + "/".join(f"{v:.2f}" for v in p.band_scale_by_lead)
     )
 
 

@@ -10,6 +10,7 @@ from shimcast.core.estimation import (
     DEFAULT_PARAMS,
     Adjustment,
     Reading,
+    band_scales_for,
     fit_accel_model,
     forecast,
     observed_crossings,
@@ -74,7 +75,13 @@ def test_a_fleet_that_wears_faster_near_the_limit_picks_more_acceleration():
     assert fitted.fit_crossing_loss is not None
     assert fitted.accel_stationary_probability > DEFAULT_PARAMS.accel_stationary_probability
     # One candidate's settings, nothing else changed.
-    extra = {"n_fit_crossings": 6, "fit_crossing_loss": fitted.fit_crossing_loss}
+    # The accelerating member won, so its band was calibrated: only narrowed, never widened.
+    assert all(0.25 <= s <= 1.0 for s in fitted.band_scale_by_lead)
+    extra = {
+        "n_fit_crossings": 6,
+        "fit_crossing_loss": fitted.fit_crossing_loss,
+        "band_scale_by_lead": fitted.band_scale_by_lead,
+    }
     assert any(fitted == DEFAULT_PARAMS.with_updates(**c, **extra) for c in ACCEL_CANDIDATES)
     # Stored and read back with the rest of the parameters.
     assert type(fitted).from_dict(fitted.to_dict()) == fitted
@@ -101,3 +108,43 @@ def test_a_fleet_of_steady_wear_keeps_the_steady_model():
     fitted = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 6)
     assert fitted.n_fit_crossings == 6
     assert fitted.accel_enter_probability == 0.0
+    # No evidence for the accelerating member: the band stays as the paths give it, even when
+    # the params came in with a calibrated one.
+    narrowed = DEFAULT_PARAMS.with_updates(band_scale_by_lead=(0.5, 0.5, 0.5))
+    again = fit_accel_model(fleet, narrowed, [LIMIT] * 6, band_min_points=1)
+    assert again.band_scale_by_lead == (1.0, 1.0, 1.0)
+
+
+def test_band_scales_put_the_share_of_each_lead_buckets_crossings_inside_the_band():
+    # (horizon, truth, P10, P50, P90) in days after as_of. P50 lead < 20 d: needed scales 0.2,
+    # 0.6, 2; 20-60 d: 0.5, 0 (no P90, truth above P50); the last bucket: 0.25 and inf (no P50).
+    rows = [[(0, 12.0, 5.0, 10.0, 20.0), (0, 4.0, 0.0, 10.0, 20.0), (0, 30.0, 5.0, 10.0, 20.0)]]
+    rows.append([(1, 40.0, 20.0, 30.0, 50.0), (1, 50.0, 20.0, 30.0, None)])
+    rows.append([(2, 5.0, 1.0, None, 9.0), (2, 100.0, 50.0, 90.0, 130.0)])
+    assert band_scales_for(rows, 0.5, min_points=2) == pytest.approx((0.6, 0.25, 0.25))
+    # Clipped to 1: a band too narrow for the share is left, not widened.
+    assert band_scales_for(rows, 1.0, min_points=2) == pytest.approx((1.0, 0.5, 1.0))
+    # Too few crossings in a bucket: its band stays.
+    assert band_scales_for(rows, 0.5, min_points=3) == pytest.approx((0.6, 1.0, 1.0))
+
+
+def test_band_scale_of_the_p50_lead_bucket_moves_p10_and_p90_about_p50():
+    rng = np.random.default_rng(7)
+    t = np.arange(0.0, 300.0, 10.0)
+    state = replay(ramp(t, 0.001 + 1e-5 * t, rng, sigma=2e-4), [], DEFAULT_PARAMS)
+    one = forecast(state, DEFAULT_PARAMS, LIMIT, 300.0)
+    assert one.due_p50_day - 300.0 > 60.0  # the last lead bucket
+    half = forecast(
+        state, DEFAULT_PARAMS.with_updates(band_scale_by_lead=(1, 1, 0.5)), LIMIT, 300.0
+    )
+    assert half.due_p50_day == one.due_p50_day
+    assert half.due_p10_day == pytest.approx(
+        one.due_p50_day - 0.5 * (one.due_p50_day - one.due_p10_day)
+    )
+    assert half.due_p90_day == pytest.approx(
+        one.due_p50_day + 0.5 * (one.due_p90_day - one.due_p50_day)
+    )
+    other = forecast(
+        state, DEFAULT_PARAMS.with_updates(band_scale_by_lead=(0.5, 0.5, 1)), LIMIT, 300.0
+    )
+    assert (other.due_p10_day, other.due_p90_day) == (one.due_p10_day, one.due_p90_day)

@@ -40,6 +40,7 @@ from .prior import fleet_growth_prior
 from .shim import ShimSensitivity, fit_shim_sensitivity
 from .tuning import (
     ACCEL_CANDIDATES,
+    band_scales_for,
     fit_accel_model,
     fit_params,
     fleet_log_likelihood,
@@ -66,6 +67,7 @@ __all__ = [
     "UpdateResult",
     "apply_adjustment",
     "axis_status",
+    "band_scales_for",
     "daily_friction_features",
     "fit_accel_model",
     "fit_params",

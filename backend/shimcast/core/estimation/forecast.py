@@ -188,6 +188,25 @@ def _mixture_crossings(
     return np.sort(np.concatenate(times))
 
 
+BAND_LEAD_EDGES_DAYS = (20.0, 60.0)
+"""Edges of the P50-lead buckets (P50 - as_of, days) that FilterParams.band_scale_by_lead
+calibrates separately: near the geometric means of the 10/30/90-day crossing horizons."""
+
+
+def lead_bucket(lead_days: float) -> int:
+    """Index into FilterParams.band_scale_by_lead for a P50 ``lead_days`` after as_of."""
+    return sum(lead_days >= e for e in BAND_LEAD_EDGES_DAYS)
+
+
+def _scaled_band(p10: float, p50: float, p90: float, scales: tuple[float, ...]):
+    """P10/P90 (days after as_of) moved towards P50 by s, the scale of P50's lead bucket:
+    P10' = P50 - s (P50 - P10), P90' = P50 + s (P90 - P50); s = 1 leaves them."""
+    s = scales[lead_bucket(p50)]
+    if s == 1.0:
+        return p10, p90
+    return p50 - s * (p50 - p10), p50 + s * (p90 - p50)
+
+
 def forecast(
     state: AxisFilterState | None,
     params: FilterParams,
@@ -206,6 +225,8 @@ def forecast(
     Backlash already above the limit: P10 = P50 = as_of (due now); P90 from the paths that start
     below the limit (None if a tenth of them never cross within a year).
     P90 alone beyond the horizon is reported as None with P10/P50 set.
+    P10 and P90 are then moved towards P50 by ``params.band_scale_by_lead`` (1 unless
+    calibrated on the fleet's crossings by ``fit_accel_model``; :func:`_scaled_band`).
     """
     if state is None:
         return None
@@ -260,6 +281,7 @@ def forecast(
         )
 
     default_fan_end = as_of_day + min(horizon_days, 365.0)
+    scales = params.band_scale_by_lead
     if state.n_used < params.min_readings_forecast:
         return make(None, None, None, "insufficient_data", default_fan_end)
     if b > limit_deg:
@@ -267,7 +289,7 @@ def forecast(
         # from the same first-passage paths: those that start below the limit cross later.
         t_end = min(horizon_days, 365.0)
         times = _mixture_crossings(models, limit_deg, t_end, n_paths, seed)
-        p90 = times[min(int(0.9 * n_paths), n_paths - 1)]
+        p90 = _scaled_band(0.0, 0.0, times[min(int(0.9 * n_paths), n_paths - 1)], scales)[1]
         p90_day = as_of_day + float(p90) if math.isfinite(p90) else None
         return make(as_of_day, as_of_day, p90_day, None, as_of_day + 90.0)
 
@@ -278,6 +300,8 @@ def forecast(
     t_end = float(min(horizon_days, 1.25 * tau[np.argmax(above)])) if above.any() else horizon_days
     times = _mixture_crossings(models, limit_deg, t_end, n_paths, seed)
     p10, p50, p90 = (times[min(int(p * n_paths), n_paths - 1)] for p in (0.1, 0.5, 0.9))
+    if math.isfinite(p50):
+        p10, p90 = _scaled_band(p10, p50, p90, scales)
     if not math.isfinite(p50) or p50 > horizon_days:
         reason = "no_growth" if g <= 0.0 else "beyond_horizon"
         return make(None, None, None, reason, default_fan_end)

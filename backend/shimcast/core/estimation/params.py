@@ -68,6 +68,11 @@ class FilterParams:
         the two-model chain (steady -> accelerating, back); enter 0 switches the model off.
         :func:`shimcast.core.estimation.tuning.fit_accel_model` chooses these four from the
         fleet's own limit crossings (n_fit_crossings, fit_crossing_loss record the fit).
+    band_scale_by_lead: the forecast's P10 and P90 are moved towards its P50 by these factors,
+        one per bucket of the P50's lead (P50 - as_of below 20 days, 20-60, 60 and more; see
+        :data:`shimcast.core.estimation.forecast.BAND_LEAD_EDGES_DAYS`); 1 (the paths' own
+        quantiles) unless fit_accel_model chose the accelerating member and calibrated them on
+        the same crossings (each at most 1: it only narrows a band that was too wide).
     """
 
     q_deg2_per_day3: float = 1.0e-14
@@ -101,6 +106,7 @@ class FilterParams:
     fit_log_likelihood: float | None = None
     n_fit_crossings: int = 0
     fit_crossing_loss: float | None = None
+    band_scale_by_lead: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     @property
     def gate_nis(self) -> float:
@@ -158,6 +164,7 @@ class FilterParams:
             "fit_log_likelihood": self.fit_log_likelihood,
             "n_fit_crossings": self.n_fit_crossings,
             "fit_crossing_loss": self.fit_crossing_loss,
+            "band_scale_by_lead": list(self.band_scale_by_lead),
         }
 
     @classmethod
@@ -167,6 +174,8 @@ class FilterParams:
         for key in ("method_sigma_deg", "method_variance_scale"):
             if key in kwargs:
                 kwargs[key] = {str(m): float(v) for m, v in kwargs[key].items()}
+        if "band_scale_by_lead" in kwargs:
+            kwargs["band_scale_by_lead"] = tuple(float(v) for v in kwargs["band_scale_by_lead"])
         return cls(**kwargs)
 
 

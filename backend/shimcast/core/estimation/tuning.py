@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.optimize import minimize
 
-from .forecast import forecast
+from .forecast import BAND_LEAD_EDGES_DAYS, forecast, lead_bucket
 from .kalman import (
     Adjustment,
     Reading,
@@ -130,6 +130,9 @@ FIT_FORECAST_PATHS = 1000
 MISSING_DUE_DAYS = 5 * 365.0
 BOOTSTRAP_RESAMPLES = 400
 BOOTSTRAP_CONFIDENCE = 0.9
+BAND_COVERAGE = 0.8  # the share of crossings inside [P10, P90] the band scales are set for
+BAND_SCALE_MIN = 0.25
+BAND_MIN_POINTS = 10  # fewer crossings in a P50-lead bucket: its band stays as the paths give it
 
 
 def observed_crossings(
@@ -180,14 +183,14 @@ def _crossing_points(histories, params, limits_deg, horizons_days):
     return points
 
 
-def crossing_errors(points, params: FilterParams) -> list[list[tuple[int, float]]]:
-    """Per axis: (horizon index, |P50 - t_cross| days) of the forecast made at each point (a
-    missing P50 counts as as_of + 5 years), from one replay of the axis."""
+def crossing_forecasts(points, params: FilterParams) -> list[list[tuple]]:
+    """Per axis: (horizon index, t_cross - as_of, P10, P50, P90 as days after as_of, None when
+    missing) of the forecast made at each point, from one replay of the axis."""
     out = []
     for events, limit, pts in points:
         state = None
         i = 0
-        errors = []
+        rows = []
         for as_of, t_cross, k in pts:
             while i < len(events) and events[i].t_day <= as_of:
                 e = events[i]
@@ -204,19 +207,54 @@ def crossing_errors(points, params: FilterParams) -> list[list[tuple[int, float]
                 horizon_days=MISSING_DUE_DAYS,
                 n_paths=FIT_FORECAST_PATHS,
             )
-            p50 = None if f is None else f.due_p50_day
-            errors.append((k, abs((as_of + MISSING_DUE_DAYS if p50 is None else p50) - t_cross)))
-        out.append(errors)
+            due = (None, None, None) if f is None else (f.due_p10_day, f.due_p50_day, f.due_p90_day)
+            rows.append((k, t_cross - as_of, *(None if d is None else d - as_of for d in due)))
+        out.append(rows)
     return out
 
 
-def crossing_loss(errors: Sequence[Sequence[tuple[int, float]]], n_horizons: int) -> float:
-    """Mean over the horizons of log(1 + median |P50 - t_cross| days)."""
+def crossing_loss(forecasts: Sequence[Sequence[tuple]], n_horizons: int) -> float:
+    """Mean over the horizons of log(1 + median |P50 - t_cross| days); a missing P50 counts as
+    as_of + 5 years."""
     by_h: list[list[float]] = [[] for _ in range(n_horizons)]
-    for axis in errors:
-        for k, e in axis:
-            by_h[k].append(e)
+    for axis in forecasts:
+        for k, truth, _, p50, _ in axis:
+            by_h[k].append(abs((MISSING_DUE_DAYS if p50 is None else p50) - truth))
     return float(np.mean([math.log1p(float(np.median(e))) for e in by_h if e]))
+
+
+def band_scales_for(
+    forecasts: Sequence[Sequence[tuple]],
+    coverage: float = BAND_COVERAGE,
+    min_points: int = BAND_MIN_POINTS,
+) -> tuple[float, ...]:
+    """Per P50-lead bucket (:func:`lead_bucket`) the factor s that puts ``coverage`` of its
+    crossings inside [P50 - s (P50 - P10), P50 + s (P90 - P50)] (split conformal on the
+    crossings): the ``coverage`` quantile of each crossing's needed scale r = (t - P50)/(P90 - P50)
+    above P50, (P50 - t)/(P50 - P10) below (0 with P90 missing above, inf without P50, counted
+    in the last bucket), clipped to [BAND_SCALE_MIN, 1] so a band is only narrowed, never
+    widened; 1 for a bucket with fewer than ``min_points`` crossings."""
+    needed: list[list[float]] = [[] for _ in range(len(BAND_LEAD_EDGES_DAYS) + 1)]
+    for axis in forecasts:
+        for _, truth, p10, p50, p90 in axis:
+            if p50 is None:
+                needed[-1].append(math.inf)
+                continue
+            if truth < p50:
+                r = (p50 - truth) / (p50 - p10) if p50 > p10 else math.inf
+            elif p90 is None:
+                r = 0.0  # P90 beyond the horizon stays so: covered at any scale
+            else:
+                r = (truth - p50) / (p90 - p50) if p90 > p50 else math.inf
+            needed[lead_bucket(p50)].append(r)
+    scales = []
+    for r in needed:
+        if len(r) < min_points:
+            scales.append(1.0)
+            continue
+        q = float(np.quantile(np.array(r), coverage, method="inverted_cdf"))
+        scales.append(min(max(q, BAND_SCALE_MIN), 1.0))
+    return tuple(scales)
 
 
 def fit_accel_model(
@@ -228,6 +266,7 @@ def fit_accel_model(
     min_crossings: int = MIN_CROSSINGS,
     resamples: int = BOOTSTRAP_RESAMPLES,
     confidence: float = BOOTSTRAP_CONFIDENCE,
+    band_min_points: int = BAND_MIN_POINTS,
 ) -> FilterParams:
     """The accelerating-wear member's settings (switching probabilities, sigma_a, q_j) from the
     fleet's own limit crossings, as the growth prior comes from the fleet's growths.
@@ -237,7 +276,9 @@ def fit_accel_model(
     candidate; :func:`crossing_loss` scores them. A candidate replaces the reference (the first,
     the steady model alone) only if it beats it in at least ``confidence`` of ``resamples``
     bootstrap resamples of the axes (paired, seeded); of those the one with the lowest loss
-    wins. The one-step likelihood that fits q cannot make this choice: a reading one interval
+    wins. If that is not the reference, the winner's band is then calibrated on the same
+    crossings (:func:`band_scales_for`: per P50-lead bucket, 80 % inside [P10, P90], only
+    narrowed). The one-step likelihood that fits q cannot make this choice: a reading one interval
     ahead barely tells the two models apart (on both benches it prefers the steady model), while
     the due date depends on whether wear speeds up towards the limit. Fewer than
     ``min_crossings`` crossings: ``params`` unchanged (the defaults' moderate share stays)."""
@@ -247,8 +288,9 @@ def fit_accel_model(
     if n_crossings < min_crossings:
         return params
     n_h = len(horizons_days)
-    trials = [params.with_updates(**c) for c in candidates]
-    errors = [crossing_errors(points, p) for p in trials]
+    unscaled = (1.0,) * (len(BAND_LEAD_EDGES_DAYS) + 1)
+    trials = [params.with_updates(**c, band_scale_by_lead=unscaled) for c in candidates]
+    errors = [crossing_forecasts(points, p) for p in trials]
     full = [crossing_loss(e, n_h) for e in errors]
     rng = np.random.default_rng(0)
     draws = [rng.integers(0, len(points), len(points)) for _ in range(resamples)]
@@ -258,4 +300,9 @@ def fit_accel_model(
     for j, share in enumerate(wins, start=1):
         if share >= confidence and full[j] < full[best]:
             best = j
-    return trials[best].with_updates(n_fit_crossings=n_crossings, fit_crossing_loss=full[best])
+    # Only where the fit found evidence for the accelerating member is its band calibrated; the
+    # steady model's band is left as the paths give it.
+    scales = band_scales_for(errors[best], min_points=band_min_points) if best else unscaled
+    return trials[best].with_updates(
+        band_scale_by_lead=scales, n_fit_crossings=n_crossings, fit_crossing_loss=full[best]
+    )

@@ -130,7 +130,7 @@ FIT_FORECAST_PATHS = 1000
 MISSING_DUE_DAYS = 5 * 365.0
 BOOTSTRAP_RESAMPLES = 400
 BOOTSTRAP_CONFIDENCE = 0.9
-BAND_COVERAGE = 0.8  # the share of crossings inside [P10, P90] the band scales are set for
+BAND_COVERAGE = 0.85  # share of training crossings inside [P10, P90]; 0.8 left 68 % at 10 d
 BAND_SCALE_MIN = 0.25
 BAND_MIN_POINTS = 10  # fewer crossings in a P50-lead bucket: its band stays as the paths give it
 
@@ -277,7 +277,7 @@ def fit_accel_model(
     the steady model alone) only if it beats it in at least ``confidence`` of ``resamples``
     bootstrap resamples of the axes (paired, seeded); of those the one with the lowest loss
     wins. If that is not the reference, the winner's band is then calibrated on the same
-    crossings (:func:`band_scales_for`: per P50-lead bucket, 80 % inside [P10, P90], only
+    crossings (:func:`band_scales_for`: per P50-lead bucket, 85 % inside [P10, P90], only
     narrowed). The one-step likelihood that fits q cannot make this choice: a reading one interval
     ahead barely tells the two models apart (on both benches it prefers the steady model), while
     the due date depends on whether wear speeds up towards the limit. Fewer than

@@ -3,7 +3,7 @@
 (``document.body.dataset.ready``, set after the table and every chart are drawn).
 
     .venv/bin/python bench/dashboard.py [--dialect postgresql|sqlite] [--heads 2000] [--runs 5]
-        [--baseline-frontend DIR]
+        [--baseline-frontend DIR] [--pages fleet,axis]
 
 Cold runs open a new browser context each (empty cache, so plotly.js is fetched and compiled
 each time; the first is a warm-up of the server and is not counted). Warm runs use one persistent
@@ -80,17 +80,24 @@ def time_page(playwright, browser, url: str, runs: int, viewport=(1366, 900)) ->
     return {"cold": cold[1:], "warm": warm[2:]}
 
 
+def serve_frontends(stack: ExitStack, database_url: str, fronts: dict) -> dict[str, str]:
+    """One server per frontend (name → directory; None: this tree's) on one database, each
+    kept running by ``stack``; their base URLs by name."""
+    urls = {}
+    for name, directory in fronts.items():
+        if directory:
+            os.environ["SHIMCAST_FRONTEND_DIR"] = directory
+        try:
+            urls[name] = stack.enter_context(running_server(database_url))
+        finally:
+            os.environ.pop("SHIMCAST_FRONTEND_DIR", None)
+    return urls
+
+
 def compare_frontends(browser, database_url: str, path: str, baseline: str, runs: int) -> str:
     """Alternated cold loads of this frontend and ``baseline`` on one database: medians, ratio."""
-    urls = {}
     with ExitStack() as stack:
-        for name, directory in (("baseline", baseline), ("this", None)):
-            if directory:
-                os.environ["SHIMCAST_FRONTEND_DIR"] = directory
-            try:
-                urls[name] = stack.enter_context(running_server(database_url))
-            finally:
-                os.environ.pop("SHIMCAST_FRONTEND_DIR", None)
+        urls = serve_frontends(stack, database_url, {"baseline": baseline, "this": None})
         times: dict[str, list[float]] = {"baseline": [], "this": []}
         for i in range(runs + 1):
             for name in ("baseline", "this") if i % 2 == 0 else ("this", "baseline"):
@@ -127,38 +134,50 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--current-samples-per-day", type=int, default=2000)
     parser.add_argument("--baseline-frontend", help="a frontend/ directory to compare against")
+    parser.add_argument(
+        "--pages", default="fleet,axis", help="which pages to time (comma-separated: fleet, axis)"
+    )
     args = parser.parse_args()
+    pages = {name.strip() for name in args.pages.split(",")}
 
-    results = {}
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
-        with fresh_database("dashboard_fleet", args.dialect) as url:
-            clock = time.perf_counter()
-            generate_fleet(url, n_heads=args.heads, years=1.0, verbose=False)
-            print(f"fleet of {args.heads} heads generated in {time.perf_counter() - clock:.0f} s")
-            with running_server(url) as base_url:
-                results["fleet"] = time_page(p, browser, f"{base_url}/", args.runs)
-            print(summary("fleet", results["fleet"]), flush=True)
-            if args.baseline_frontend:
-                print(compare_frontends(browser, url, "/", args.baseline_frontend, args.runs))
-        with fresh_database("dashboard_axis", args.dialect) as url:
-            clock = time.perf_counter()
-            serials = generate_fleet(
-                url,
-                n_heads=1,
-                years=10.0,
-                current_days=365,
-                current_samples_per_day=args.current_samples_per_day,
-                verbose=False,
-            )
-            print(f"10-year axis generated in {time.perf_counter() - clock:.0f} s")
-            path = f"/heads/{serials[0]}/axes/A"
-            with running_server(url) as base_url:
-                results["axis"] = time_page(p, browser, f"{base_url}{path}", args.runs)
-            print(summary("axis", results["axis"]), flush=True)
-            if args.baseline_frontend:
-                print(compare_frontends(browser, url, path, args.baseline_frontend, args.runs))
+        if "fleet" in pages:
+            bench_fleet(p, browser, args)
+        if "axis" in pages:
+            bench_axis(p, browser, args)
         browser.close()
+
+
+def bench_fleet(p, browser, args) -> None:
+    with fresh_database("dashboard_fleet", args.dialect) as url:
+        clock = time.perf_counter()
+        generate_fleet(url, n_heads=args.heads, years=1.0, verbose=False)
+        print(f"fleet of {args.heads} heads generated in {time.perf_counter() - clock:.0f} s")
+        with running_server(url) as base_url:
+            print(summary("fleet", time_page(p, browser, f"{base_url}/", args.runs)), flush=True)
+        if args.baseline_frontend:
+            print(compare_frontends(browser, url, "/", args.baseline_frontend, args.runs))
+
+
+def bench_axis(p, browser, args) -> None:
+    with fresh_database("dashboard_axis", args.dialect) as url:
+        clock = time.perf_counter()
+        serials = generate_fleet(
+            url,
+            n_heads=1,
+            years=10.0,
+            current_days=365,
+            current_samples_per_day=args.current_samples_per_day,
+            verbose=False,
+        )
+        print(f"10-year axis generated in {time.perf_counter() - clock:.0f} s")
+        path = f"/heads/{serials[0]}/axes/A"
+        with running_server(url) as base_url:
+            timings = time_page(p, browser, f"{base_url}{path}", args.runs)
+        print(summary("axis", timings), flush=True)
+        if args.baseline_frontend:
+            print(compare_frontends(browser, url, path, args.baseline_frontend, args.runs))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import {
 } from "./format.js";
 import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
-import { PLOT_CONFIG, layout, plotlyReady } from "./plot.js";
+import { BASE_LAYOUT, PLOT_CONFIG, layout, plotlyReady } from "./plot.js";
 import { initShell, markReady, onAlertEvent, showBanner } from "./shell.js";
 
 const HORIZON_DAYS = 365;
@@ -184,6 +184,16 @@ function chartRows(due, now) {
   return { rows, more: due.more, later: due.later, unknown: due.unknown };
 }
 
+let measure;
+/** Pixels the widest of ``labels`` takes as a y tick label (the charts' font), plus padding. */
+function labelMarginPx(labels) {
+  measure ??= document.createElement("canvas").getContext("2d");
+  const font = BASE_LAYOUT.font;
+  measure.font = `${font.size}px ${font.family}`;
+  const widest = Math.max(0, ...labels.map((text) => measure.measureText(text).width));
+  return Math.ceil(widest) + 14;
+}
+
 async function renderTimeline() {
   const Plotly = await plotlyReady();
   const now = Date.now();
@@ -229,9 +239,11 @@ async function renderTimeline() {
         color: withJob.map((r) => (late(r) ? "#b3261e" : "#2e7d4f")), line: { width: 1, color: "#1d2733" } } });
   }
   await Plotly.react(el, traces, layout({
-    margin: { l: 10, r: 16, t: 8, b: 40 },
+    // The left margin fits the widest row label, measured here once: Plotly's automargin would
+    // measure every label and lay the chart out twice (bench/dashboard_compare.py).
+    margin: { l: labelMarginPx(y), r: 16, t: 8, b: 40 },
     xaxis: { type: "date", range: [new Date(now - 3 * DAY_MS).toISOString(), new Date(end).toISOString()] },
-    yaxis: { type: "category", autorange: "reversed", automargin: true, gridcolor: "#f0f2f5" },
+    yaxis: { type: "category", autorange: "reversed", automargin: false, gridcolor: "#f0f2f5" },
     legend: { orientation: "h", y: 1.02, yanchor: "bottom", x: 0 },
     showlegend: rows.length > 0,
     shapes: [{ type: "line", xref: "x", yref: "paper", x0: new Date(now).toISOString(), x1: new Date(now).toISOString(), y0: 0, y1: 1, line: { color: "#b3261e", width: 1 } }],

@@ -10,8 +10,15 @@ function browserLocales() {
   return navigator.languages && navigator.languages.length ? navigator.languages : [navigator.language || "en"];
 }
 
-/** The UI language: the stored choice, else the browser's first language we have, else English. */
+let chosen = null;
+/** The UI language: the stored choice, else the browser's first language we have, else English.
+ *  Found once per page (every message asks for it; ``setLang`` reloads the page). */
 export function lang() {
+  chosen ??= findLang();
+  return chosen;
+}
+
+function findLang() {
   const stored = localStorage.getItem(LANG_STORAGE);
   if (stored && MESSAGES[stored]) return stored;
   for (const l of browserLocales()) {

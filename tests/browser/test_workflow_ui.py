@@ -435,7 +435,14 @@ def test_csv_and_pdf_downloads(tab, server):
     assert len(Path(info.value.path()).read_text(encoding="utf-8-sig").splitlines()) - 1 == total
     with page.expect_download() as info:
         page.locator("#head-downloads a[data-download=pdf]").click()
-    assert Path(info.value.path()).read_bytes()[:5] == b"%PDF-"
+    head_pdf = Path(info.value.path())
+    assert head_pdf.read_bytes()[:5] == b"%PDF-"
+    # The sheet a technician takes to the machine, as the page downloaded it: its text.
+    text = pdf_text(head_pdf)
+    assert "Shimcast maintenance sheet DSH-0001" in text
+    assert text.index("Axis A of DSH-0001") < text.index("Axis C of DSH-0001")
+    assert "Shim recommendation" in text and "Force check" in text and "Thermal note" in text
+    assert "Adjustment history" in text and "Open jobs" in text
 
     tab.open("/heads/DSH-0001/axes/A")
     hrefs = page.eval_on_selector_all(
@@ -443,7 +450,22 @@ def test_csv_and_pdf_downloads(tab, server):
     )
     assert "/api/v1/heads/DSH-0001/axes/A/report.pdf" in hrefs
     assert any(h.startswith("/api/v1/heads/DSH-0001/axes/A/backlash?") for h in hrefs)
+    with page.expect_download() as info:
+        page.locator("#axis-downloads a[href$='/axes/A/report.pdf']").click()
+    text = pdf_text(Path(info.value.path()))
+    shim = server.get("/api/v1/heads/DSH-0001/axes/A/shim")
+    assert "Shimcast maintenance sheet DSH-0001 axis A" in text and "Axis C" not in text
+    assert "backlash (arcsec)" in text and "forecast P50" in text  # the trend chart's labels
+    assert f"{shim['shim_change_mm']:+.3f} mm (negative = thinner shim)" in text
+    # The demo's head has positioning runs (conftest): the last one's ISO 230-2 figures.
+    assert "ISO 230-2, last positioning run" in text and "B mean, mean reversal value" in text
     assert tab.errors == []
+
+
+def pdf_text(path: Path) -> str:
+    from pypdf import PdfReader
+
+    return "\n".join(page.extract_text() for page in PdfReader(path).pages)
 
 
 def test_alert_wording_severities_and_bulk_acknowledge(tab, server):

@@ -27,7 +27,6 @@ bearer = HTTPBearer(
 READ_CREDENTIALS = Security(bearer, scopes=["read"])
 """The bearer credentials of a route that checks the read scope itself (a stream, a calendar
 feed); declared with the scope so OpenAPI names it."""
-HOW_TO_SEND = "send the key as 'Authorization: Bearer <key>'"
 GUARD_STATE = "api_key"
 """``request.state`` attribute holding the (scope, key) the guard checked."""
 

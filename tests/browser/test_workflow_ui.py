@@ -628,5 +628,6 @@ def test_escalation_shows_in_place(tab, server):
     assert line.locator(".chip.sev-critical").count() == 1
     assert line.locator(f"[data-escalated-from='{first['rule']}']").count() == 1
     assert "escalated from adjustment" in line.inner_text()
-    line.screenshot(path="/tmp/shimcast-escalated.png")
+    # The page, not the line: the live list may redraw the line while an element shot is taken.
+    page.screenshot(path="/tmp/shimcast-escalated.png")
     assert tab.errors == []

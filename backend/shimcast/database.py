@@ -2,12 +2,14 @@
 
 from collections.abc import Iterator
 from datetime import UTC, datetime
-from typing import Annotated
+from typing import Annotated, TypeVar
 
 from fastapi import Depends, Request
 from sqlalchemy import DateTime, Engine, MetaData, create_engine, event
 from sqlalchemy.orm import DeclarativeBase, Session, sessionmaker
 from sqlalchemy.types import TypeDecorator
+
+from shimcast.errors import NotFound
 
 NAMING_CONVENTION = {
     "ix": "ix_%(column_0_label)s",
@@ -92,3 +94,17 @@ def get_session(request: Request) -> Iterator[Session]:
 
 SessionDep = Annotated[Session, Depends(get_session)]
 """The request's session: every router and dependency takes it from here."""
+
+
+Row = TypeVar("Row")
+
+
+def get_or_not_found(
+    session: Session, model: type[Row], ident: int, noun: str, *, for_update: bool = False
+) -> Row:
+    """The ``model`` row with primary key ``ident``; ``NotFound("no {noun} {ident}")`` (404) if
+    there is none. ``for_update`` locks the row until the transaction ends."""
+    row = session.get(model, ident, with_for_update=for_update)
+    if row is None:
+        raise NotFound(f"no {noun} {ident}")
+    return row

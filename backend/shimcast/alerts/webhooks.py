@@ -9,8 +9,7 @@ from sqlalchemy.orm import Session
 
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
 from shimcast.alerts.schemas import webhook_json
-from shimcast.database import utcnow
-from shimcast.errors import NotFound
+from shimcast.database import get_or_not_found, utcnow
 from shimcast.paging import page_of, where_given
 from shimcast.schemas import Page
 
@@ -54,10 +53,7 @@ def list_subscriptions(session: Session, limit: int, offset: int) -> Page:
 
 
 def get_subscription(session: Session, subscription_id: int) -> WebhookSubscription:
-    subscription = session.get(WebhookSubscription, subscription_id)
-    if subscription is None:
-        raise NotFound(f"no webhook {subscription_id}")
-    return subscription
+    return get_or_not_found(session, WebhookSubscription, subscription_id, "webhook")
 
 
 def delete_subscription(session: Session, subscription_id: int) -> None:

@@ -14,8 +14,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from shimcast import pipeline
-from shimcast.database import utcnow
-from shimcast.errors import NotFound
+from shimcast.database import get_or_not_found, utcnow
 from shimcast.fleet.models import Axis
 from shimcast.measurements import service as measurements
 from shimcast.measurements.bulk import CurrentBatch
@@ -78,9 +77,7 @@ def record_poll(session: Session, source_id: int, poll: Poll) -> Source:
     The source row is locked first (FOR UPDATE on PostgreSQL) and its position compared with
     the one the poll continues from: two pollers of one source never both store a stretch.
     """
-    source = session.get(Source, source_id, with_for_update=True)
-    if source is None:
-        raise NotFound(f"no source {source_id}")
+    source = get_or_not_found(session, Source, source_id, "source", for_update=True)
     if poll.after is not None and position(source) != poll.after:
         session.rollback()
         raise PositionMoved(f"source {source_id} was advanced by another poller")

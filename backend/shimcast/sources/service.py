@@ -6,8 +6,8 @@ import logging
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from shimcast.database import utcnow
-from shimcast.errors import NotFound, Unprocessable, problem
+from shimcast.database import get_or_not_found, utcnow
+from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.models import Head
 from shimcast.paging import page_of
 from shimcast.schemas import Page
@@ -71,10 +71,7 @@ def _serial(session: Session, source: Source) -> str:
 
 
 def get_source(session: Session, source_id: int) -> Source:
-    source = session.get(Source, source_id)
-    if source is None:
-        raise NotFound(f"no source {source_id}")
-    return source
+    return get_or_not_found(session, Source, source_id, "source")
 
 
 def read_source(session: Session, source_id: int) -> dict:

@@ -390,15 +390,19 @@ def test_head_page_job_from_alert_reschedule_late_and_cancel(tab, server):
     if late_day is None or late_day > datetime.now(UTC) + timedelta(days=3000):
         late_day = datetime.now(UTC) + timedelta(days=400)
     page.fill(f'#jobs input[data-move="{job["id"]}"]', late_day.date().isoformat())
-    page.click(f'#jobs button[data-reschedule="{job["id"]}"]')
-    page.wait_for_function(
-        f"document.querySelector('#jobs li[data-job-id=\"{job['id']}\"] [data-move]').value"
-        f" === '{late_day.date().isoformat()}'"
-    )
+    # Wait for the save itself: the input holds the filled value before the PATCH is answered.
+    with page.expect_response(
+        lambda r: r.request.method == "PATCH" and r.url.endswith(f"/api/v1/jobs/{job['id']}")
+    ) as saved:
+        page.click(f'#jobs button[data-reschedule="{job["id"]}"]')
+    assert saved.value.ok
     moved = server.get(f"/api/v1/jobs/{job['id']}")
     assert moved["planned_for"].startswith(late_day.date().isoformat())
-    late = page.locator(f'#jobs li[data-job-id="{job["id"]}"]').get_attribute("data-late")
-    assert late == ("1" if moved["late"] else "0")
+    late = "1" if moved["late"] else "0"
+    page.wait_for_function(  # the list redrawn from the answer
+        f"document.querySelector('#jobs li[data-job-id=\"{job['id']}\"]')?.dataset.late"
+        f" === '{late}'"
+    )
     page.click(f'#jobs button[data-cancel="{job["id"]}"]')
     page.wait_for_function("document.querySelectorAll('#jobs li[data-job-id]').length === 0")
     assert server.get(f"/api/v1/jobs/{job['id']}")["status"] == "cancelled"

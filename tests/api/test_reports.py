@@ -99,6 +99,29 @@ def test_markup_in_notes_is_printed_as_text(client, auth, head):
     assert "<b>bold</b> & <font size=40>big</font>" in text.replace("\n", " ")
 
 
+def test_long_notes_are_cut_so_each_row_fits_a_page(client, auth, head):
+    """A note at its 4,000-character maximum made a table row taller than a page (a 500 found by
+    fuzzing): the sheet prints its start, marked as cut; the API keeps the whole note."""
+    words = " ".join(f"word{i:04d}" for i in range(444))[:4000]
+    response = client.post(
+        f"{AXIS}/adjustments",
+        json={
+            "performed_at": datetime.now(UTC).isoformat(),
+            "shim_change_mm": -0.01,
+            "technician": "T" * 200,
+            "note": words,
+        },
+        headers=auth["maintain"],
+    )
+    assert response.status_code == 201, response.text
+    for path in (f"{AXIS}/report.pdf", "/api/v1/heads/DSH-0001/report.pdf"):
+        _, text = pdf_text(client.get(path, headers=auth["read"]))
+        flat = text.replace("\n", " ")
+        assert "word0000 word0001" in flat and "word0443" not in flat and "…" in flat
+    stored = client.get(f"{AXIS}/adjustments?limit=1000", headers=auth["read"]).json()["items"]
+    assert any(a["note"] == words for a in stored)
+
+
 def test_report_errors(client, auth, head):
     assert client.get(f"{AXIS}/report.pdf").status_code == 401
     assert client.get("/api/v1/heads/NOPE/report.pdf", headers=auth["read"]).status_code == 404

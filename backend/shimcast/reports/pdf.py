@@ -174,8 +174,18 @@ def _pairs(rows: list[tuple[str, str]], widths=(62 * mm, 112 * mm)) -> Table:
     return table
 
 
+# A table cell's text on the printed sheet: a row must fit on one page (reportlab cannot split a
+# row), and a 4,000-character note would not. The full text stays in the API and the CSV.
+CELL_MAX_CHARS = 280
+
+
+def clipped(value: str, max_chars: int = CELL_MAX_CHARS) -> str:
+    """``value`` cut to ``max_chars`` characters, the cut marked with "…"."""
+    return value if len(value) <= max_chars else value[: max_chars - 1].rstrip() + "…"
+
+
 def _grid(header: list[str], rows: list[list[str]], widths) -> Table:
-    body = [[para(c, SMALL) for c in row] for row in rows]
+    body = [[para(clipped(c), SMALL) for c in row] for row in rows]
     table = Table([header, *body], colWidths=widths, repeatRows=1)
     table.setStyle(GRID)
     return table

@@ -3,6 +3,16 @@ PostgreSQL, then one day's campaign of 20,000 new readings (one per axis) posted
 concurrent HTTP clients to two real ``shimcast serve`` processes.
 
     nice -n 10 .venv/bin/python bench/scale.py [--heads 10000] [--batch 200] [--clients 8]
+        [--database shimcast_bench_scale] [--reseed] [--keep]
+
+The seeded fleet is kept: it is seeded once into a template database
+(``shimcast_bench_scale_seed``; ``shimcast_bench_scale_seed_<n>`` for another head count, e.g.
+``_50`` for the small fleet) whose comment records the seed parameters and the Alembic revision
+it was migrated to, and every run starts from ``CREATE DATABASE <--database> TEMPLATE …``
+(seconds instead of the 14–25 minutes of seeding). The template is seeded again only when the
+parameters or the schema's head revision differ, or with ``--reseed``. ``--database`` names the
+run's copy (and ``<name>_small`` the small fleet's), so two runs can go side by side; the copies
+are dropped at the end unless ``--keep``. An advisory lock serialises seeding and copying.
 
 Seeding (``bench/fleetgen.py``, ``bulk=True``): heads and axes by Core inserts, readings and
 adjustments by COPY, then every axis's estimate row computed for real from the rows in memory by
@@ -29,9 +39,11 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import hashlib
 import json
 import os
 import random
+import re
 import statistics
 import subprocess
 import sys
@@ -39,21 +51,25 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from datetime import UTC, datetime, timedelta
+from functools import partial
 from pathlib import Path
 
 import httpx
+import psycopg
+from psycopg import sql
 from sqlalchemy import func, select
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _server import create_key, free_port, fresh_database, serving  # noqa: E402
+from _server import PG_ADMIN_DSN, create_key, free_port, pg_url, serving  # noqa: E402
 from fleetgen import generate_fleet  # noqa: E402
 
 from shimcast.database import make_engine, make_sessionmaker  # noqa: E402
 from shimcast.estimates import service as estimates  # noqa: E402
 from shimcast.estimates.adapters import current_params  # noqa: E402
 from shimcast.estimates.models import AxisEstimate  # noqa: E402
-from shimcast.fleet.models import Axis  # noqa: E402
+from shimcast.fleet.models import Axis, Head  # noqa: E402
+from shimcast.migrate import REPO_ROOT, alembic_config  # noqa: E402
 
 GOALS = {"campaign_s": 60.0, "list_ratio": 1.5, "fleet_page_ms": 2000.0, "rss_mib": 1024.0}
 SHIMCAST = Path(sys.executable).with_name("shimcast")
@@ -100,6 +116,148 @@ def shimcast_serve(database_url: str, info: dict, timeout_s: float = 120.0):
     base_url = f"http://127.0.0.1:{port}"
     with serving(process, base_url, timeout_s, "/api/v1/ready"):
         yield base_url
+
+
+SEED_TEMPLATE = "shimcast_bench_scale_seed"
+FLEET_SEED = 0  # fleetgen's random seed
+FLEET_YEARS = 1.0
+SEED_FORMAT = 1  # raise when fleetgen writes other rows for the same parameters
+ESTIMATE_CODE = ("backend/shimcast/core/estimation", "backend/shimcast/estimates")
+
+
+def template_name(n_heads: int) -> str:
+    return SEED_TEMPLATE if n_heads == 10_000 else f"{SEED_TEMPLATE}_{n_heads}"
+
+
+def head_revision() -> str:
+    from alembic.script import ScriptDirectory
+
+    return ScriptDirectory.from_config(alembic_config("")).get_current_head()
+
+
+def estimate_code_digest() -> str:
+    """A digest of the code that computes the seeded estimate rows (filter, forecast, summary)."""
+    digest = hashlib.sha256()
+    for root in ESTIMATE_CODE:
+        for path in sorted((REPO_ROOT / root).rglob("*.py")):
+            digest.update(path.relative_to(REPO_ROOT).as_posix().encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def read_marker(admin: psycopg.Connection, dbname: str) -> dict | None:
+    """The seed marker (the database's comment, JSON) of ``dbname``; None if absent."""
+    row = admin.execute(
+        "SELECT shobj_description(oid, 'pg_database') FROM pg_database WHERE datname = %s",
+        (dbname,),
+    ).fetchone()
+    if row is None or row[0] is None:
+        return None
+    with contextlib.suppress(ValueError):
+        return json.loads(row[0])
+    return None
+
+
+@contextlib.contextmanager
+def seeded_copy(database: str, n_heads: int, *, reseed: bool, keep: bool, verbose: bool = True):
+    """A database ``database`` holding the seeded ``n_heads`` fleet, copied from its template
+    (seeded first if missing, made with other parameters or another schema revision, or if
+    ``reseed``). Yields ``(url, marker)``; the copy is dropped afterwards unless ``keep``."""
+    template = template_name(n_heads)
+    wanted = {
+        "heads": n_heads,
+        "years": FLEET_YEARS,
+        "seed": FLEET_SEED,
+        "format": SEED_FORMAT,
+        "alembic": head_revision(),
+    }
+    with psycopg.connect(PG_ADMIN_DSN, autocommit=True) as admin:
+        # One run at a time seeds or copies a template (CREATE DATABASE … TEMPLATE needs it idle).
+        admin.execute("SELECT pg_advisory_lock(hashtext(%s))", (template,))
+        try:
+            marker = read_marker(admin, template)
+            if reseed or marker is None or marker.get("params") != wanted:
+                why = "--reseed" if reseed else ("no marker" if marker is None else "changed")
+                print(f"seeding template {template} ({why}): {wanted}; {load()}", flush=True)
+                admin.execute(
+                    sql.SQL("DROP DATABASE IF EXISTS {} WITH (FORCE)").format(
+                        sql.Identifier(template)
+                    )
+                )
+                admin.execute(sql.SQL("CREATE DATABASE {}").format(sql.Identifier(template)))
+                now = datetime.now(UTC).replace(microsecond=0)
+                history_end = now - timedelta(days=1)
+                timings: dict = {}
+                generate_fleet(
+                    pg_url(template),
+                    n_heads=n_heads,
+                    years=FLEET_YEARS,
+                    seed=FLEET_SEED,
+                    end=history_end,
+                    timings=timings,
+                    bulk=True,
+                    verbose=verbose,
+                )
+                marker = {
+                    "params": wanted,
+                    "history_end": history_end.isoformat(),
+                    "seeded_at": datetime.now(UTC).replace(microsecond=0).isoformat(),
+                    "seed_s": round(timings["total_s"], 1),
+                    "estimate_code": estimate_code_digest(),
+                }
+                # Written last: a seed interrupted half-way leaves no marker, so it is redone.
+                admin.execute(
+                    sql.SQL("COMMENT ON DATABASE {} IS {}").format(
+                        sql.Identifier(template), sql.Literal(json.dumps(marker))
+                    )
+                )
+                print(f"seeded {n_heads} heads in {timings['total_s']:.0f} s; {load()}")
+            else:
+                print(f"template {template}: seeded {marker['seeded_at']}, {wanted}")
+                if marker.get("estimate_code") != estimate_code_digest():
+                    print(
+                        "  note: the estimation code changed since: the seeded summaries are "
+                        "those of the older code (the filter state is checked below; "
+                        "--reseed to redo them)"
+                    )
+            clock = time.perf_counter()
+            admin.execute(
+                sql.SQL("DROP DATABASE IF EXISTS {} WITH (FORCE)").format(sql.Identifier(database))
+            )
+            admin.execute(
+                sql.SQL("CREATE DATABASE {} TEMPLATE {}").format(
+                    sql.Identifier(database), sql.Identifier(template)
+                )
+            )
+            print(f"copied {template} to {database} in {time.perf_counter() - clock:.1f} s")
+        finally:
+            admin.execute("SELECT pg_advisory_unlock(hashtext(%s))", (template,))
+    try:
+        yield pg_url(database), marker
+    finally:
+        if not keep:
+            with psycopg.connect(PG_ADMIN_DSN, autocommit=True) as admin:
+                admin.execute(
+                    sql.SQL("DROP DATABASE IF EXISTS {} WITH (FORCE)").format(
+                        sql.Identifier(database)
+                    )
+                )
+
+
+def fleet_serials(url: str) -> list[str]:
+    engine = make_engine(url)
+    with engine.connect() as connection:
+        serials = connection.scalars(select(Head.serial).order_by(Head.serial)).all()
+    engine.dispose()
+    return list(serials)
+
+
+def database_name(text: str) -> str:
+    if not re.fullmatch(r"[a-z_][a-z0-9_]{0,50}", text) or text.startswith(SEED_TEMPLATE):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: lower-case letters, digits and _ (not a {SEED_TEMPLATE}… template name)"
+        )
+    return text
 
 
 def verify_seed(url: str, sample: int, seed: int = 1) -> tuple[int, int]:
@@ -224,28 +382,30 @@ def main() -> None:
     parser.add_argument(
         "--no-campaign", action="store_true", help="seed and measure the reads only (no POSTs)"
     )
+    parser.add_argument(
+        "--database",
+        type=database_name,
+        default="shimcast_bench_scale",
+        help="the run's copy of the seeded fleet (and <name>_small the small fleet's)",
+    )
+    parser.add_argument(
+        "--reseed", action="store_true", help="seed the template databases again first"
+    )
+    parser.add_argument("--keep", action="store_true", help="keep the run's copies afterwards")
     args = parser.parse_args()
 
     now = datetime.now(UTC).replace(microsecond=0)
-    history_end = now - timedelta(days=1)  # the campaign is the day after the last history
     print(f"scale run {now:%Y-%m-%d %H:%M} UTC, {os.cpu_count()} cores, {load()}", flush=True)
     figures: dict[str, float] = {}
     with contextlib.ExitStack() as stack:
-        big = stack.enter_context(fresh_database("scale"))
-        small = stack.enter_context(fresh_database("scale_small"))
-        timings: dict = {}
-        clock = time.perf_counter()
-        serials = generate_fleet(
-            big, n_heads=args.heads, years=1.0, end=history_end, timings=timings, bulk=True
-        )
-        print(
-            f"seeded {args.heads} distinct heads in {time.perf_counter() - clock:.0f} s; {load()}"
-        )
+        copy = partial(seeded_copy, reseed=args.reseed, keep=args.keep)
+        big, marker = stack.enter_context(copy(args.database, args.heads))
+        small, _ = stack.enter_context(copy(f"{args.database}_small", args.small_heads))
+        # The campaign is the day after the seeded history's last day.
+        when = datetime.fromisoformat(marker["history_end"]) + timedelta(days=1)
+        serials = fleet_serials(big)
         same, checked = verify_seed(big, args.verify)
         print(f"seed check: rerun_axis gives the stored filter state on {same} of {checked} axes")
-        generate_fleet(
-            small, n_heads=args.small_heads, years=1.0, end=history_end, verbose=False, bulk=True
-        )
         key = create_key(big, "ingest")
 
         infos = [{} for _ in range(args.replicas)]
@@ -272,7 +432,7 @@ def main() -> None:
         if not args.no_campaign:
             cpu_before = sum(cpu_s(i["pid"]) for i in infos)
             elapsed_s, failures, latencies, accepted, n_batches = campaign(
-                big_urls, serials, key, args.clients, args.batch, now
+                big_urls, serials, key, args.clients, args.batch, when
             )
             cpu_used = sum(cpu_s(i["pid"]) for i in infos) - cpu_before
             n = 2 * len(serials)
@@ -280,7 +440,7 @@ def main() -> None:
             engine = make_engine(big)
             with engine.connect() as connection:
                 current = connection.scalar(
-                    select(func.count()).where(AxisEstimate.last_measured_at >= now)
+                    select(func.count()).where(AxisEstimate.last_measured_at >= when)
                 )
             engine.dispose()
             latencies.sort()

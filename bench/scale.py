@@ -159,10 +159,13 @@ def read_marker(admin: psycopg.Connection, dbname: str) -> dict | None:
 
 
 @contextlib.contextmanager
-def seeded_copy(database: str, n_heads: int, *, reseed: bool, keep: bool, verbose: bool = True):
+def seeded_copy(
+    database: str | None, n_heads: int, *, reseed: bool, keep: bool, verbose: bool = True
+):
     """A database ``database`` holding the seeded ``n_heads`` fleet, copied from its template
     (seeded first if missing, made with other parameters or another schema revision, or if
-    ``reseed``). Yields ``(url, marker)``; the copy is dropped afterwards unless ``keep``."""
+    ``reseed``). Yields ``(url, marker)``; the copy is dropped afterwards unless ``keep``.
+    ``database`` None: the template only (yields its url; nothing may stay connected to it)."""
     template = template_name(n_heads)
     wanted = {
         "heads": n_heads,
@@ -220,6 +223,9 @@ def seeded_copy(database: str, n_heads: int, *, reseed: bool, keep: bool, verbos
                         "those of the older code (the filter state is checked below; "
                         "--reseed to redo them)"
                     )
+            if database is None:
+                yield pg_url(template), marker
+                return
             clock = time.perf_counter()
             admin.execute(
                 sql.SQL("DROP DATABASE IF EXISTS {} WITH (FORCE)").format(sql.Identifier(database))
@@ -392,7 +398,15 @@ def main() -> None:
         "--reseed", action="store_true", help="seed the template databases again first"
     )
     parser.add_argument("--keep", action="store_true", help="keep the run's copies afterwards")
+    parser.add_argument(
+        "--seed-only", action="store_true", help="make sure the templates are seeded, then stop"
+    )
     args = parser.parse_args()
+    if args.seed_only:
+        for n_heads in (args.heads, args.small_heads):
+            with seeded_copy(None, n_heads, reseed=args.reseed, keep=True):
+                pass
+        return
 
     now = datetime.now(UTC).replace(microsecond=0)
     print(f"scale run {now:%Y-%m-%d %H:%M} UTC, {os.cpu_count()} cores, {load()}", flush=True)

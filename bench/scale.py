@@ -10,7 +10,8 @@ The seeded fleet is kept: it is seeded once into a template database
 ``_50`` for the small fleet) whose comment records the seed parameters and the Alembic revision
 it was migrated to, and every run starts from ``CREATE DATABASE <--database> TEMPLATE …``
 (seconds instead of the 14–25 minutes of seeding). The template is seeded again only when the
-parameters or the schema's head revision differ, or with ``--reseed``. ``--database`` names the
+parameters differ, its schema revision is not one this code can migrate forward from (else it is
+migrated in place), or with ``--reseed``. ``--database`` names the
 run's copy (and ``<name>_small`` the small fleet's), so two runs can go side by side; the copies
 are dropped at the end unless ``--keep``. An advisory lock serialises seeding and copying.
 
@@ -69,7 +70,7 @@ from shimcast.estimates import service as estimates  # noqa: E402
 from shimcast.estimates.adapters import current_params  # noqa: E402
 from shimcast.estimates.models import AxisEstimate  # noqa: E402
 from shimcast.fleet.models import Axis, Head  # noqa: E402
-from shimcast.migrate import REPO_ROOT, alembic_config  # noqa: E402
+from shimcast.migrate import REPO_ROOT, alembic_config, upgrade  # noqa: E402
 
 GOALS = {"campaign_s": 60.0, "list_ratio": 1.5, "fleet_page_ms": 2000.0, "rss_mib": 1024.0}
 SHIMCAST = Path(sys.executable).with_name("shimcast")
@@ -158,6 +159,27 @@ def read_marker(admin: psycopg.Connection, dbname: str) -> dict | None:
     return None
 
 
+def write_marker(admin: psycopg.Connection, dbname: str, marker: dict) -> None:
+    admin.execute(
+        sql.SQL("COMMENT ON DATABASE {} IS {}").format(
+            sql.Identifier(dbname), sql.Literal(json.dumps(marker))
+        )
+    )
+
+
+def migratable(seeded: dict, wanted: dict) -> bool:
+    """Same seed parameters, and the template's revision an ancestor of this code's head."""
+    from alembic.script import ScriptDirectory
+
+    others = {k: v for k, v in seeded.items() if k != "alembic"}
+    if others != {k: v for k, v in wanted.items() if k != "alembic"}:
+        return False
+    if seeded.get("alembic") == wanted["alembic"]:
+        return False
+    script = ScriptDirectory.from_config(alembic_config(""))
+    return any(r.revision == seeded.get("alembic") for r in script.walk_revisions())
+
+
 @contextlib.contextmanager
 def seeded_copy(
     database: str | None, n_heads: int, *, reseed: bool, keep: bool, verbose: bool = True
@@ -179,6 +201,12 @@ def seeded_copy(
         admin.execute("SELECT pg_advisory_lock(hashtext(%s))", (template,))
         try:
             marker = read_marker(admin, template)
+            if not reseed and marker is not None and migratable(marker["params"], wanted):
+                # Migrated forward in place, as a deployment would be: no reseed for a new index.
+                print(f"migrating template {template} {marker['params']['alembic']} → head")
+                upgrade(pg_url(template))
+                marker["params"]["alembic"] = wanted["alembic"]
+                write_marker(admin, template, marker)
             if reseed or marker is None or marker.get("params") != wanted:
                 why = "--reseed" if reseed else ("no marker" if marker is None else "changed")
                 print(f"seeding template {template} ({why}): {wanted}; {load()}", flush=True)
@@ -209,11 +237,7 @@ def seeded_copy(
                     "estimate_code": estimate_code_digest(),
                 }
                 # Written last: a seed interrupted half-way leaves no marker, so it is redone.
-                admin.execute(
-                    sql.SQL("COMMENT ON DATABASE {} IS {}").format(
-                        sql.Identifier(template), sql.Literal(json.dumps(marker))
-                    )
-                )
+                write_marker(admin, template, marker)
                 print(f"seeded {n_heads} heads in {timings['total_s']:.0f} s; {load()}")
             else:
                 print(f"template {template}: seeded {marker['seeded_at']}, {wanted}")

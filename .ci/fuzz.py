@@ -55,6 +55,7 @@ def fuzz(name: str, url: str, max_examples: int, log_dir: Path) -> tuple[bool, s
         "SHIMCAST_ALERTS_REFRESH_ENABLED": "false",
         "SHIMCAST_TUNE_INTERVAL_S": "0",
         "SHIMCAST_WEBHOOK_ALLOWED_NETWORKS": "127.0.0.0/8",
+        "SHIMCAST_SOURCE_ALLOWED_NETWORKS": "127.0.0.0/8",
         "SHIMCAST_PUBLIC_READ": "false",
     }
     shimcast(["migrate"], env)

@@ -170,8 +170,14 @@ class Settings(BaseSettings):
         default=3600.0, gt=0, description="Window a connector's reversal backlash reading spans."
     )
     sources_timeout_s: float = Field(default=10.0, gt=0, description="Per request to a machine.")
+    source_allowed_networks: Annotated[list[IPvAnyNetwork], NoDecode] = Field(
+        default_factory=list,
+        description="CIDRs (comma-separated) of the private networks machine sources may be in "
+        "(a plant's machine network, e.g. 10.20.0.0/16); loopback and private addresses outside "
+        "them are refused, metadata addresses always.",
+    )
 
-    @field_validator("webhook_allowed_networks", mode="before")
+    @field_validator("webhook_allowed_networks", "source_allowed_networks", mode="before")
     @classmethod
     def _comma_separated(cls, value):
         if isinstance(value, str):

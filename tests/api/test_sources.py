@@ -1,5 +1,7 @@
 """POST/GET/PATCH/DELETE /api/v1/sources: validation, scopes, status fields."""
 
+import ipaddress
+
 import pytest
 
 from shimcast.config import Settings
@@ -11,7 +13,12 @@ URL = "/api/v1/sources"
 def settings(db_url) -> Settings:
     # No connector runtime: the sources here point at no machine, and their status must stay
     # as created (tests/connectors drive connectors).
-    return Settings(database_url=db_url, public_read=False, sources_enabled=False)
+    return Settings(
+        database_url=db_url,
+        public_read=False,
+        sources_enabled=False,
+        source_allowed_networks=["127.0.0.0/8"],
+    )
 
 
 def body(**changes) -> dict:
@@ -110,3 +117,44 @@ def test_patch_validation_and_unknown_ids(client, auth, head):
         assert getattr(client, method)(f"{URL}/999", headers=auth["admin"]).status_code == 404
     assert client.patch(f"{URL}/999", json={}, headers=auth["admin"]).status_code == 404
     assert client.get(f"{URL}/0", headers=auth["admin"]).status_code == 422
+
+
+@pytest.mark.parametrize(
+    ("url", "why"),
+    [
+        ("http://169.254.169.254/latest", "metadata"),
+        ("http://[::ffff:169.254.169.254]/", "metadata"),
+        ("http://metadata.google.internal/", "metadata"),
+        ("http://10.20.0.7:5000", "SHIMCAST_SOURCE_ALLOWED_NETWORKS"),
+        ("http://192.168.1.20:5000", "SHIMCAST_SOURCE_ALLOWED_NETWORKS"),
+        ("http://0.0.0.0:5000", "unspecified"),
+        ("http://2130706433:5000", "numeric form"),
+        ("http://localhost:5000", "loopback"),  # a name: resolved at registration
+    ],
+)
+def test_urls_the_server_may_not_reach_are_refused(client, auth, head, settings, url, why):
+    """SSRF: the test server allows 127.0.0.0/8 only (where its agent doubles listen)."""
+    settings.source_allowed_networks = []
+    if why != "loopback":
+        settings.source_allowed_networks = [ipaddress.ip_network("127.0.0.0/8")]
+    response = client.post(URL, json=body(url=url), headers=auth["admin"])
+    assert response.status_code == 422, response.text
+    detail = response.json()["detail"][0]
+    assert detail["loc"] == ["body", "url"] and why in detail["msg"]
+    assert client.get(URL, headers=auth["read"]).json()["total"] == 0
+
+
+def test_patch_to_a_refused_url_changes_nothing(client, auth, head):
+    source = client.post(URL, json=body(), headers=auth["admin"]).json()
+    path = f"{URL}/{source['id']}"
+    response = client.patch(path, json={"url": "http://169.254.169.254/"}, headers=auth["admin"])
+    assert response.status_code == 422 and response.json()["detail"][0]["loc"] == ["body", "url"]
+    assert client.get(path, headers=auth["read"]).json()["url"] == body()["url"]
+    opc = client.post(
+        URL, json=body(kind="opcua", url="opc.tcp://127.0.0.1:4840"), headers=auth["admin"]
+    )
+    assert opc.status_code == 201, opc.text
+    response = client.patch(
+        f"{URL}/{opc.json()['id']}", json={"url": "opc.tcp://10.0.0.5:4840"}, headers=auth["admin"]
+    )
+    assert response.status_code == 422 and "ALLOWED_NETWORKS" in response.json()["detail"][0]["msg"]

@@ -9,8 +9,8 @@ from http.server import BaseHTTPRequestHandler, HTTPServer
 import httpx
 import pytest
 
-from shimcast.alerts.targets import REFUSED, failure_text, guarded_client
 from shimcast.config import Settings
+from shimcast.netguard import REFUSED, failure_text, guarded_client
 
 LOOPBACK = [ipaddress.ip_network("127.0.0.0/8")]
 LIMITS = httpx.Limits(max_connections=2)

@@ -135,7 +135,8 @@ def server(tmp_path_factory, chromium_path) -> Server:
             for scope in ("ingest", "maintain", "admin")
         }
     engine.dispose()
-    srv = launch_server(url, keys)
+    # The sources panel's agent double listens on 127.0.0.1.
+    srv = launch_server(url, keys, env={"SHIMCAST_SOURCE_ALLOWED_NETWORKS": "127.0.0.0/8"})
     now = datetime.now(UTC)
     for days_ago, reversal in ((200, 0.0021), (100, 0.0027), (3, 0.0034)):
         response = srv.api(

@@ -12,13 +12,12 @@ import threading
 from collections import defaultdict
 from pathlib import Path
 
-import httpx
 import pytest
 from lxml import etree
 from sqlalchemy import select
 
 from shimcast.config import Settings
-from shimcast.connectors.runner import Worker
+from shimcast.connectors.runner import Worker, source_http_client
 from shimcast.fleet.models import Axis, Head
 from shimcast.measurements.models import current_samples
 from shimcast.sim.mtconnect_agent import AgentDouble, parse_shdr
@@ -86,6 +85,7 @@ def settings(db_url) -> Settings:
         sources_enabled=False,
         sources_backoff_max_s=8.0,
         sources_reversal_window_s=600.0,
+        source_allowed_networks=["127.0.0.0/8"],  # the agent double and OPC UA server
     )
 
 
@@ -139,7 +139,7 @@ class Driver:
         self.app = app
         self.source_id = source_id
         self.loop = loop
-        self.http = httpx.AsyncClient(timeout=5.0, trust_env=False)
+        self.http = source_http_client(app.state.settings)
         self.worker = self.new_worker()
 
     def new_worker(self) -> Worker:

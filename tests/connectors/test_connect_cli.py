@@ -24,7 +24,12 @@ def test_shimcast_connect_polls_the_sources_in_its_own_process(
     source = create_source(client, auth, agent.url, interval_s=0.05)
     agent.push_many(okuma_rows[:2000])
     expected = sum(expected_rows(okuma_rows[:2000]).values())
-    env = {**os.environ, "SHIMCAST_DATABASE_URL": db_url, "SHIMCAST_SOURCES_REFRESH_S": "0.1"}
+    env = {
+        **os.environ,
+        "SHIMCAST_DATABASE_URL": db_url,
+        "SHIMCAST_SOURCES_REFRESH_S": "0.1",
+        "SHIMCAST_SOURCE_ALLOWED_NETWORKS": "127.0.0.0/8",
+    }
     command = [
         str(Path(sys.executable).parent / "shimcast"),
         "connect",

@@ -6,7 +6,6 @@ in PERCENT) stands for the head's A axis, its C axis (``LC3actw``, ``LC3load``) 
 
 import math
 
-import httpx
 import numpy as np
 import pytest
 from connector_helpers import (  # noqa: F401 (fixtures are found by name)
@@ -24,6 +23,7 @@ from connector_helpers import (  # noqa: F401 (fixtures are found by name)
 )
 from lxml import etree
 
+from shimcast.connectors.runner import source_http_client
 from shimcast.sim.encoders import drive_response
 
 
@@ -181,7 +181,11 @@ def test_sources_run_inside_the_server(db_url, agent, okuma_rows):
     from shimcast.config import Settings
     from shimcast.main import create_app
 
-    app = create_app(Settings(database_url=db_url, sources_refresh_s=0.1))
+    app = create_app(
+        Settings(
+            database_url=db_url, sources_refresh_s=0.1, source_allowed_networks=["127.0.0.0/8"]
+        )
+    )
     with app.state.sessionmaker() as session:
         headers = {"Authorization": f"Bearer {create_key(session, 'admin', 'test')[1]}"}
     with TestClient(app) as client:
@@ -228,7 +232,7 @@ def test_only_the_leading_replica_polls(app, client, auth, head, agent, drive_lo
 
     async def refreshed() -> set[int]:
         if runtime.http is None:
-            runtime.http = httpx.AsyncClient(trust_env=False)
+            runtime.http = source_http_client(app.state.settings)
         await runtime.refresh()
         return set(runtime.workers)
 

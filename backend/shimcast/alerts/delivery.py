@@ -30,9 +30,9 @@ from shimcast.alerts.channels import http_body, send_email
 from shimcast.alerts.hub import AlertHub
 from shimcast.alerts.models import AlertEvent, WebhookAttempt, WebhookDelivery, WebhookSubscription
 from shimcast.alerts.outbox import skip_silenced
-from shimcast.alerts.targets import failure_text, guarded_client
 from shimcast.config import Settings, get_settings
 from shimcast.database import make_engine, make_sessionmaker, utcnow
+from shimcast.netguard import failure_text, guarded_client
 from shimcast.observability import metrics
 
 log = logging.getLogger(__name__)

@@ -28,13 +28,13 @@ from shimcast.alerts.schemas import (
     WebhookOut,
     webhook_json,
 )
-from shimcast.alerts.targets import TargetRefused, check_target
 from shimcast.auth.dependencies import READ_CREDENTIALS, authorise, require_scope
 from shimcast.auth.models import ApiKey
 from shimcast.config import SettingsDep
 from shimcast.database import SessionDep
 from shimcast.errors import ERROR_DESCRIPTIONS, ErrorOut, Unprocessable, problem
 from shimcast.fleet.dependencies import AxisQuery
+from shimcast.netguard import TargetRefused, check_target
 from shimcast.schemas import Id, Offset, Page
 
 router = APIRouter(prefix="/api/v1", tags=["alerts"])

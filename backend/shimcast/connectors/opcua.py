@@ -12,13 +12,23 @@ restart). Reconnects back off in the runner.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from datetime import UTC, datetime
+from urllib.parse import urlsplit, urlunsplit
 
 from asyncua import Client, ua
 from asyncua.ua.uaerrors import UaStatusCodeError
 
 from shimcast.connectors.base import Assembly, MappingError, SourceConfig, Unreachable
 from shimcast.connectors.samples import Value
+from shimcast.netguard import (
+    DEFAULT_PORTS,
+    REFUSED,
+    SOURCES,
+    Network,
+    TargetRefused,
+    checked_address,
+)
 from shimcast.sources.polls import Gap, Poll
 
 SERVER_START_TIME = ua.NodeId(ua.ObjectIds.Server_ServerStatus_StartTime)
@@ -62,8 +72,15 @@ class _Handler:
 class Subscriber:
     """Connects, checks the mapping, subscribes; ``poll()`` drains what arrived since."""
 
-    def __init__(self, config: SourceConfig, reversal_window_s: float, timeout_s: float):
+    def __init__(
+        self,
+        config: SourceConfig,
+        reversal_window_s: float,
+        timeout_s: float,
+        allowed_networks: Sequence[Network] = (),
+    ):
         self.config = config
+        self.allowed_networks = tuple(allowed_networks)
         self.assembly = Assembly(config, reversal_window_s)
         self.timeout_s = timeout_s
         self.client: Client | None = None
@@ -71,8 +88,22 @@ class Subscriber:
         self.instance_id = config.instance_id
         self.publish_ms = max(50.0, config.interval_s * 1000.0 / 2)
 
+    async def _checked_url(self) -> str:
+        """The source URL with its host replaced by the address checked against the allowed
+        networks (netguard's SOURCES policy), so asyncua connects where the check looked."""
+        parts = urlsplit(self.config.url)
+        port = parts.port or DEFAULT_PORTS["opc.tcp"]
+        try:
+            address = await checked_address(parts.hostname, port, self.allowed_networks, SOURCES)
+        except OSError:
+            raise Unreachable(f"{self.config.url}: host does not resolve") from None
+        except TargetRefused:
+            raise Unreachable(f"{self.config.url}: {REFUSED}") from None
+        host = f"[{address}]" if address.version == 6 else str(address)
+        return urlunsplit((parts.scheme, f"{host}:{port}", parts.path, parts.query, ""))
+
     async def _connect(self, poll: Poll) -> None:
-        client = Client(self.config.url, timeout=self.timeout_s)
+        client = Client(await self._checked_url(), timeout=self.timeout_s)
         try:
             await client.connect()
         except (OSError, TimeoutError, UaStatusCodeError) as error:

@@ -19,12 +19,21 @@ from sqlalchemy.exc import SQLAlchemyError
 from shimcast.config import Settings
 from shimcast.connectors import mtconnect, opcua
 from shimcast.connectors.base import MappingError, SourceConfig, Unreachable
+from shimcast.netguard import SOURCES, guarded_async_client
 from shimcast.sources import polls
 from shimcast.sources.models import Source
 
 log = logging.getLogger("shimcast.connectors")
 
 FIRST_BACKOFF_S = 1.0
+
+
+def source_http_client(settings: Settings) -> httpx.AsyncClient:
+    """The connectors' HTTP client: connects only where SHIMCAST_SOURCE_ALLOWED_NETWORKS allows,
+    checked on the address connected to (netguard), follows no redirects, ignores proxies."""
+    return guarded_async_client(
+        settings.source_allowed_networks, SOURCES, settings.sources_timeout_s
+    )
 
 
 class Worker:
@@ -62,7 +71,12 @@ class Worker:
     def _connector(self, config: SourceConfig):
         window = self.settings.sources_reversal_window_s
         if config.kind == "opcua":
-            return opcua.Subscriber(config, window, self.settings.sources_timeout_s)
+            return opcua.Subscriber(
+                config,
+                window,
+                self.settings.sources_timeout_s,
+                self.settings.source_allowed_networks,
+            )
         return mtconnect.follower(config, self.http, window)
 
     async def _drop(self) -> None:
@@ -188,7 +202,7 @@ class ConnectorRuntime:
             await asyncio.sleep(self.settings.sources_refresh_s)
 
     def start(self) -> None:
-        self.http = httpx.AsyncClient(timeout=self.settings.sources_timeout_s, trust_env=False)
+        self.http = source_http_client(self.settings)
         self.task = asyncio.create_task(self._supervise())
 
     async def stop(self) -> None:

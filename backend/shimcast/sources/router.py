@@ -5,6 +5,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query, Response
 
 from shimcast.auth.dependencies import require_scope
+from shimcast.config import SettingsDep
 from shimcast.database import SessionDep
 from shimcast.fleet.schemas import Serial
 from shimcast.schemas import Id, Offset, Page
@@ -19,8 +20,8 @@ admin = [Depends(require_scope("admin"))]
 
 
 @router.post("", status_code=201, dependencies=admin)
-def post_source(body: SourceIn, session: SessionDep) -> SourceOut:
-    return service.create_source(session, body)
+def post_source(body: SourceIn, session: SessionDep, settings: SettingsDep) -> SourceOut:
+    return service.create_source(session, body, settings.source_allowed_networks)
 
 
 @router.get("", dependencies=read)
@@ -40,8 +41,10 @@ def get_source(source_id: Id, session: SessionDep) -> SourceOut:
 
 
 @router.patch("/{source_id}", dependencies=admin)
-def patch_source(source_id: Id, body: SourcePatch, session: SessionDep) -> SourceOut:
-    return service.patch_source(session, source_id, body)
+def patch_source(
+    source_id: Id, body: SourcePatch, session: SessionDep, settings: SettingsDep
+) -> SourceOut:
+    return service.patch_source(session, source_id, body, settings.source_allowed_networks)
 
 
 @router.delete("/{source_id}", status_code=204, dependencies=admin)

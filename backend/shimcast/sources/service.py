@@ -2,6 +2,7 @@
 connections, and their gaps (what a running connector records: ``sources.polls``)."""
 
 import logging
+from collections.abc import Sequence
 
 from sqlalchemy import select
 from sqlalchemy.orm import Session
@@ -9,6 +10,7 @@ from sqlalchemy.orm import Session
 from shimcast.database import get_or_not_found, utcnow
 from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.models import Head
+from shimcast.netguard import SOURCES, Network, TargetRefused, check_target
 from shimcast.paging import page_of
 from shimcast.schemas import Page
 from shimcast.sources.models import Source, SourceGap
@@ -46,7 +48,16 @@ def _mapping(body_axes) -> dict:
     return {name: mapping.model_dump(exclude_none=True) for name, mapping in body_axes.items()}
 
 
-def create_source(session: Session, body: SourceIn) -> dict:
+def _check_reachable(url: str, allowed_networks: Sequence[Network]) -> None:
+    """422 on ``body.url`` if the server may not connect there (netguard's SOURCES policy)."""
+    try:
+        check_target(url, allowed_networks, SOURCES)
+    except TargetRefused as refused:
+        raise Unprocessable([problem(["body", "url"], f"source URL {refused}")]) from None
+
+
+def create_source(session: Session, body: SourceIn, allowed_networks: Sequence[Network]) -> dict:
+    _check_reachable(body.url, allowed_networks)
     source = Source(
         kind=body.kind,
         url=body.url,
@@ -91,7 +102,9 @@ def list_sources(
     return page_of(session, query, order, limit, offset, item=lambda row: source_view(*row))
 
 
-def patch_source(session: Session, source_id: int, body: SourcePatch) -> dict:
+def patch_source(
+    session: Session, source_id: int, body: SourcePatch, allowed_networks: Sequence[Network]
+) -> dict:
     source = get_source(session, source_id)
     changes = body.model_dump(exclude_unset=True)
     for name in ("url", "axes", "interval_s", "enabled"):
@@ -102,6 +115,7 @@ def patch_source(session: Session, source_id: int, body: SourcePatch) -> dict:
             _check_url(source.kind, changes["url"])
         except ValueError as error:
             raise Unprocessable([problem(["body", "url"], str(error))]) from None
+        _check_reachable(changes["url"], allowed_networks)
     if "axes" in changes:
         changes["axes"] = _mapping(body.axes)
     if any(name in changes and changes[name] != getattr(source, name) for name in STREAM_FIELDS):

@@ -1,24 +1,29 @@
-"""Which webhook targets the server may call (server-side request forgery defence).
+"""Which addresses the server may connect to on a user's say-so (server-side request forgery
+defence), for the two kinds of URL a key holder can give it: webhook targets (the server POSTs
+there) and machine sources (the server polls an MTConnect agent or an OPC UA server there).
 
-A subscription makes this server send POSTs wherever an admin points it, so the target is
-checked twice: at registration (the URL and the addresses its host resolves to) and at every
-delivery, on the address actually connected to (:class:`GuardedBackend`), so a name that
-resolved to a public address at registration and to 127.0.0.1 later (DNS rebinding) is refused.
+Each URL is checked twice: when it is registered (the URL and the addresses its host resolves
+to) and at every connection, on the address actually connected to (:class:`GuardedBackend`,
+:class:`AsyncGuardedBackend`, :func:`checked_address`), so a name that resolved to a public
+address at registration and to 127.0.0.1 later (DNS rebinding) is refused.
 
 Always refused: user-info in the URL, cloud metadata names and addresses, unspecified (0.0.0.0,
 ::) and multicast addresses, legacy numeric host forms (``2130706433``, ``0x7f.1``). Refused
-unless inside ``SHIMCAST_WEBHOOK_ALLOWED_NETWORKS``: loopback, link-local, private (RFC 1918,
-ULA) and every other non-public range. A plant's receiver usually sits on a private network:
-allow its network there (e.g. ``10.20.0.0/16``).
+unless inside the kind's allowed networks (:data:`WEBHOOKS`, :data:`SOURCES`): loopback,
+link-local, private (RFC 1918, ULA) and every other non-public range. A plant's receivers and
+machines usually sit on private networks: allow those networks (e.g. ``10.20.0.0/16``).
 """
 
+import asyncio
 import ipaddress
 import socket
 from collections.abc import Sequence
+from dataclasses import dataclass
 from urllib.parse import urlsplit
 
 import httpcore
 import httpx
+from httpcore._backends.auto import AutoBackend
 from httpcore._backends.sync import SyncBackend
 
 Address = ipaddress.IPv4Address | ipaddress.IPv6Address
@@ -48,11 +53,26 @@ REFUSED = "target address refused"
 """Start of the error a refused delivery records (no address or port is echoed)."""
 
 
+@dataclass(frozen=True)
+class Policy:
+    """What one kind of URL may name: its schemes, and the setting that allows private networks
+    (named in refusals so an operator knows what to set)."""
+
+    schemes: tuple[str, ...]
+    setting: str
+
+
+WEBHOOKS = Policy(("http", "https"), "SHIMCAST_WEBHOOK_ALLOWED_NETWORKS")
+SOURCES = Policy(("http", "https", "opc.tcp"), "SHIMCAST_SOURCE_ALLOWED_NETWORKS")
+
+
 class TargetRefused(ValueError):
     pass
 
 
-def address_problem(address: Address, allowed: Sequence[Network]) -> str | None:
+def address_problem(
+    address: Address, allowed: Sequence[Network], policy: Policy = WEBHOOKS
+) -> str | None:
     """Why the server must not connect to ``address``, or None."""
     if isinstance(address, ipaddress.IPv6Address) and address.ipv4_mapped is not None:
         address = address.ipv4_mapped
@@ -69,7 +89,7 @@ def address_problem(address: Address, allowed: Sequence[Network]) -> str | None:
     if address.is_link_local:
         return "a link-local address"
     if address.is_private:
-        return "a private address outside SHIMCAST_WEBHOOK_ALLOWED_NETWORKS"
+        return f"a private address outside {policy.setting}"
     if not address.is_global:
         return "an address outside the public internet"
     return None
@@ -89,11 +109,15 @@ def _legacy_numeric(host: str) -> bool:
         return False
 
 
-def url_problem(url: str, allowed: Sequence[Network]) -> str | None:
+def url_problem(url: str, allowed: Sequence[Network], policy: Policy = WEBHOOKS) -> str | None:
     """Static checks of a target URL (no DNS): scheme, user-info, host form, metadata names."""
-    parts = urlsplit(url)
-    if parts.scheme not in ("http", "https"):
-        return "must be an http or https URL"
+    try:
+        parts = urlsplit(url)
+        parts.port  # noqa: B018 - raises ValueError on a port that is not a number in range
+    except ValueError:
+        return "is not a valid URL"
+    if parts.scheme not in policy.schemes:
+        return f"must be a {' or '.join(policy.schemes)} URL"
     if "@" in parts.netloc:
         return "must not carry user-info (user:password@)"
     host = (parts.hostname or "").rstrip(".").lower()
@@ -107,29 +131,35 @@ def url_problem(url: str, allowed: Sequence[Network]) -> str | None:
         address = ipaddress.ip_address(host)
     except ValueError:
         return None
-    problem = address_problem(address, allowed)
+    problem = address_problem(address, allowed, policy)
     return f"points at {problem}" if problem else None
 
 
-def resolve(host: str, port: int) -> list[Address]:
-    infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+def _addresses(infos) -> list[Address]:
+    """The addresses of getaddrinfo's answers (an IPv6 zone index dropped)."""
     return [ipaddress.ip_address(info[4][0].split("%", 1)[0]) for info in infos]
 
 
-def check_target(url: str, allowed: Sequence[Network]) -> None:
+def resolve(host: str, port: int) -> list[Address]:
+    return _addresses(socket.getaddrinfo(host, port, type=socket.SOCK_STREAM))
+
+
+DEFAULT_PORTS = {"http": 80, "https": 443, "opc.tcp": 4840}
+
+
+def check_target(url: str, allowed: Sequence[Network], policy: Policy = WEBHOOKS) -> None:
     """Registration: the URL and every address its host resolves to now (a name that does not
-    resolve yet is left to the check at delivery). Raises TargetRefused."""
-    problem = url_problem(url, allowed)
+    resolve yet is left to the check at connection). Raises TargetRefused."""
+    problem = url_problem(url, allowed, policy)
     if problem:
         raise TargetRefused(problem)
     parts = urlsplit(url)
-    port = parts.port or (443 if parts.scheme == "https" else 80)
     try:
-        addresses = resolve(parts.hostname, port)
-    except OSError:
-        return  # not resolvable (yet): every delivery resolves and checks it before connecting
+        addresses = resolve(parts.hostname, parts.port or DEFAULT_PORTS[parts.scheme])
+    except (OSError, UnicodeError):
+        return  # not resolvable (yet): every connection resolves and checks it first
     for address in addresses:
-        problem = address_problem(address, allowed)
+        problem = address_problem(address, allowed, policy)
         if problem:
             raise TargetRefused(f"resolves to {problem}")
 
@@ -149,6 +179,50 @@ class GuardedBackend(SyncBackend):
         if not addresses or any(address_problem(a, self.allowed) for a in addresses):
             raise httpcore.ConnectError(REFUSED)
         return super().connect_tcp(str(addresses[0]), port, timeout, local_address, socket_options)
+
+
+class AsyncGuardedBackend(AutoBackend):
+    """The asyncio twin of :class:`GuardedBackend` (the connectors' MTConnect client)."""
+
+    def __init__(self, allowed: Sequence[Network], policy: Policy):
+        self.allowed = tuple(allowed)
+        self.policy = policy
+
+    async def connect_tcp(self, host, port, timeout=None, local_address=None, socket_options=None):
+        try:
+            address = await checked_address(host, port, self.allowed, self.policy)
+        except OSError:
+            raise httpcore.ConnectError("host does not resolve") from None
+        except TargetRefused:
+            raise httpcore.ConnectError(REFUSED) from None
+        return await super().connect_tcp(str(address), port, timeout, local_address, socket_options)
+
+
+async def checked_address(
+    host: str, port: int, allowed: Sequence[Network], policy: Policy
+) -> Address:
+    """Resolve ``host`` now and return the address to connect to, if every address it resolves
+    to is allowed; TargetRefused otherwise (OSError if it does not resolve)."""
+    loop = asyncio.get_running_loop()
+    addresses = _addresses(await loop.getaddrinfo(host, port, type=socket.SOCK_STREAM))
+    if not addresses or any(address_problem(a, allowed, policy) for a in addresses):
+        raise TargetRefused(REFUSED)
+    return addresses[0]
+
+
+def guarded_async_client(
+    allowed: Sequence[Network], policy: Policy, timeout_s: float
+) -> httpx.AsyncClient:
+    """An httpx AsyncClient with :func:`guarded_client`'s rules, connecting through
+    :class:`AsyncGuardedBackend`."""
+    transport = httpx.AsyncHTTPTransport(trust_env=False)
+    transport._pool = httpcore.AsyncConnectionPool(
+        ssl_context=httpx.create_ssl_context(trust_env=False),
+        network_backend=AsyncGuardedBackend(allowed, policy),
+    )
+    return httpx.AsyncClient(
+        transport=transport, timeout=timeout_s, follow_redirects=False, trust_env=False
+    )
 
 
 def guarded_client(allowed: Sequence[Network], limits: httpx.Limits) -> httpx.Client:

@@ -256,6 +256,154 @@ def _as_column(name: str, values: np.ndarray, n: int | None) -> np.ndarray:
     return array
 
 
+def _check_options(
+    ratio: float,
+    hysteresis_deg: float,
+    settle_travel_deg: float,
+    window_travel_deg: float,
+    stiffness_nm_per_deg: float | None,
+    torque_per_amp_nm: float | None,
+    has_current: bool,
+) -> None:
+    """ValueError naming the first option detect_reversals cannot work with."""
+    if not math.isfinite(ratio) or ratio == 0:
+        raise ValueError("ratio must be finite and non-zero")
+    if hysteresis_deg <= 0 or settle_travel_deg <= 0 or window_travel_deg <= 0:
+        raise ValueError("hysteresis, settle and window travel must be positive")
+    if hysteresis_deg > settle_travel_deg:
+        # a merged dither at the extremum must stay out of the settled band
+        raise ValueError("hysteresis_deg must not exceed settle_travel_deg")
+    if (stiffness_nm_per_deg is None) != (torque_per_amp_nm is None):
+        raise ValueError("give both stiffness_nm_per_deg and torque_per_amp_nm, or neither")
+    if stiffness_nm_per_deg is not None:
+        if not has_current:
+            raise ValueError("the wind-up correction needs current_a")
+        if not stiffness_nm_per_deg > 0:
+            raise ValueError("stiffness_nm_per_deg must be positive")
+
+
+def _no_reversals() -> ReversalSet:
+    empty_f = np.empty(0)
+    empty_i = np.empty(0, dtype=np.int64)
+    return ReversalSet(
+        index=empty_i,
+        t_s=empty_f,
+        direction=np.empty(0, dtype=np.int8),
+        jump_deg=empty_f,
+        windup_deg=empty_f,
+        backlash_deg=empty_f,
+        travel_before_deg=empty_f,
+        travel_after_deg=empty_f,
+        samples_before=empty_i,
+        samples_after=empty_i,
+        reason=np.empty(0, dtype=np.uint8),
+        accepted=np.empty(0, dtype=bool),
+    )
+
+
+@dataclass(frozen=True)
+class _Windows:
+    """The settled windows of every reversal r: the samples (indices ``before_idx``/``after_idx``,
+    labelled with their reversal in ``before_label``/``after_label``) whose travel from the
+    extremum is within [settle, settle + window] on the approach and on the departure side, and
+    the travel of the legs either side."""
+
+    before_idx: np.ndarray
+    before_label: np.ndarray
+    after_idx: np.ndarray
+    after_label: np.ndarray
+    travel_before: np.ndarray
+    travel_after: np.ndarray
+
+
+def _settled_windows(
+    position: np.ndarray, turns: np.ndarray, direction: np.ndarray, near: float, far: float
+) -> _Windows:
+    n, count = position.size, turns.size
+    # Legs: leg r spans [turns[r-1], turns[r]] (leg 0 starts at sample 0, the last ends at n-1).
+    bounds = np.concatenate(([0], turns))
+    ends = np.concatenate((turns, [n - 1]))
+    leg_max = np.maximum(np.maximum.reduceat(position, bounds), position[ends])
+    leg_min = np.minimum(np.minimum.reduceat(position, bounds), position[ends])
+    leg_travel = leg_max - leg_min
+
+    # Per sample: number of turns strictly before it; a sample of leg r is in the approach to
+    # reversal r and in the departure from reversal r - 1.
+    marks = np.zeros(n + 1, dtype=np.int32)
+    marks[turns + 1] = 1
+    leg = np.cumsum(marks[:-1], dtype=np.int32)
+    extremum = position[turns]
+    back = -direction.astype(float)  # the side the approach came from, as seen from the extremum
+
+    approach_of = np.minimum(leg, count - 1)
+    distance = back[approach_of] * (extremum[approach_of] - position)
+    in_before = (leg < count) & (distance >= near) & (distance <= far)
+    departure_of = np.maximum(leg - 1, 0)
+    distance = back[departure_of] * (extremum[departure_of] - position)
+    in_after = (leg >= 1) & (distance >= near) & (distance <= far)
+
+    before_idx = np.flatnonzero(in_before)
+    after_idx = np.flatnonzero(in_after)
+    return _Windows(
+        before_idx=before_idx,
+        before_label=approach_of[before_idx],
+        after_idx=after_idx,
+        after_label=departure_of[after_idx],
+        travel_before=leg_travel[:-1],
+        travel_after=leg_travel[1:],
+    )
+
+
+def _current_checks(
+    w: _Windows,
+    current: np.ndarray,
+    direction: np.ndarray,
+    reason: np.ndarray,
+    *,
+    max_current_std_a: float | None,
+    max_current_step_a: float | None,
+    current_outlier_mads: float,
+    current_sign: int,
+    stiffness_nm_per_deg: float | None,
+    torque_per_amp_nm: float | None,
+) -> np.ndarray:
+    """Set REJECT_CURRENT / REJECT_NO_FLANK_CHANGE in ``reason`` (in place) and return the
+    wind-up of each reversal: D · ΔI · k_T / c (0 without a stiffness)."""
+    count = direction.size
+    mean_before, std_before = _group_mean_std(w.before_label, current[w.before_idx], count)
+    mean_after, std_after = _group_mean_std(w.after_label, current[w.after_idx], count)
+    unsteady = np.maximum(std_before, std_after)
+    step = np.abs(mean_after - mean_before)
+    candidates = reason == 0
+    with np.errstate(invalid="ignore"):
+        if max_current_std_a is not None:
+            transient = unsteady > max_current_std_a
+        else:
+            transient = np.zeros(count, dtype=bool)
+            transient[candidates] = _robust_outliers(
+                unsteady[candidates], current_outlier_mads, two_sided=False, relative_floor=0.25
+            )
+        if max_current_step_a is not None:
+            transient |= step > max_current_step_a
+        else:
+            # the friction flip makes every step about 2 T_f / (torque per A); a load change
+            # between the windows moves it either way
+            unusual = np.zeros(count, dtype=bool)
+            unusual[candidates] = _robust_outliers(
+                step[candidates], current_outlier_mads, two_sided=True, relative_floor=0.02
+            )
+            transient |= unusual
+    reason[transient] |= REJECT_CURRENT
+    drive_before = current_sign * mean_before * -direction
+    drive_after = current_sign * mean_after * direction
+    with np.errstate(invalid="ignore"):
+        reason[(drive_before <= 0) | (drive_after <= 0)] |= REJECT_NO_FLANK_CHANGE
+    if stiffness_nm_per_deg is None:
+        return np.zeros(count)
+    torque_step = (mean_after - mean_before) * torque_per_amp_nm
+    return direction * torque_step / stiffness_nm_per_deg
+
+
 def detect_reversals(
     t_s: np.ndarray,
     commanded_deg: np.ndarray,
@@ -292,22 +440,17 @@ def detect_reversals(
     actual = _as_column("actual_deg", actual_deg, n)
     motor = _as_column("motor_deg", motor_deg, n)
     current = None if current_a is None else _as_column("current_a", current_a, n)
-    if not math.isfinite(ratio) or ratio == 0:
-        raise ValueError("ratio must be finite and non-zero")
+    _check_options(
+        ratio,
+        hysteresis_deg,
+        settle_travel_deg,
+        window_travel_deg,
+        stiffness_nm_per_deg,
+        torque_per_amp_nm,
+        current is not None,
+    )
     if n > 1 and np.any(np.diff(t) <= 0):
         raise ValueError("t_s must be strictly increasing")
-    if hysteresis_deg <= 0 or settle_travel_deg <= 0 or window_travel_deg <= 0:
-        raise ValueError("hysteresis, settle and window travel must be positive")
-    if hysteresis_deg > settle_travel_deg:
-        # a merged dither at the extremum must stay out of the settled band
-        raise ValueError("hysteresis_deg must not exceed settle_travel_deg")
-    if (stiffness_nm_per_deg is None) != (torque_per_amp_nm is None):
-        raise ValueError("give both stiffness_nm_per_deg and torque_per_amp_nm, or neither")
-    correct_windup = stiffness_nm_per_deg is not None
-    if correct_windup and current is None:
-        raise ValueError("the wind-up correction needs current_a")
-    if correct_windup and not stiffness_nm_per_deg > 0:
-        raise ValueError("stiffness_nm_per_deg must be positive")
 
     motor_side = motor / ratio
     lost = motor_side - actual
@@ -315,104 +458,42 @@ def detect_reversals(
     turns, direction = hysteresis_turns(position, hysteresis_deg)
     count = turns.size
     if count == 0:
-        empty_f = np.empty(0)
-        empty_i = np.empty(0, dtype=np.int64)
-        return ReversalSet(
-            index=empty_i,
-            t_s=empty_f,
-            direction=np.empty(0, dtype=np.int8),
-            jump_deg=empty_f,
-            windup_deg=empty_f,
-            backlash_deg=empty_f,
-            travel_before_deg=empty_f,
-            travel_after_deg=empty_f,
-            samples_before=empty_i,
-            samples_after=empty_i,
-            reason=np.empty(0, dtype=np.uint8),
-            accepted=np.empty(0, dtype=bool),
-        )
+        return _no_reversals()
 
-    # Legs: leg r spans [turns[r-1], turns[r]] (leg 0 starts at sample 0, the last ends at n-1).
-    bounds = np.concatenate(([0], turns))
-    ends = np.concatenate((turns, [n - 1]))
-    leg_max = np.maximum(np.maximum.reduceat(position, bounds), position[ends])
-    leg_min = np.minimum(np.minimum.reduceat(position, bounds), position[ends])
-    leg_travel = leg_max - leg_min
-    travel_before = leg_travel[:-1]
-    travel_after = leg_travel[1:]
-
-    # Per sample: number of turns strictly before it; a sample of leg r is in the approach to
-    # reversal r and in the departure from reversal r - 1.
-    marks = np.zeros(n + 1, dtype=np.int32)
-    marks[turns + 1] = 1
-    leg = np.cumsum(marks[:-1], dtype=np.int32)
-    extremum = position[turns]
-    back = -direction.astype(float)  # the side the approach came from, as seen from the extremum
-    near, far = settle_travel_deg, settle_travel_deg + window_travel_deg
-
-    approach_of = np.minimum(leg, count - 1)
-    distance = back[approach_of] * (extremum[approach_of] - position)
-    in_before = (leg < count) & (distance >= near) & (distance <= far)
-    departure_of = np.maximum(leg - 1, 0)
-    distance = back[departure_of] * (extremum[departure_of] - position)
-    in_after = (leg >= 1) & (distance >= near) & (distance <= far)
-    del distance
-
-    before_idx = np.flatnonzero(in_before)
-    after_idx = np.flatnonzero(in_after)
-    before_label = approach_of[before_idx]
-    after_label = departure_of[after_idx]
-    samples_before = np.bincount(before_label, minlength=count)
-    samples_after = np.bincount(after_label, minlength=count)
-    lost_before = _group_median(before_label, lost[before_idx], count)
-    lost_after = _group_median(after_label, lost[after_idx], count)
+    far = settle_travel_deg + window_travel_deg
+    w = _settled_windows(position, turns, direction, settle_travel_deg, far)
+    samples_before = np.bincount(w.before_label, minlength=count)
+    samples_after = np.bincount(w.after_label, minlength=count)
+    lost_before = _group_median(w.before_label, lost[w.before_idx], count)
+    lost_after = _group_median(w.after_label, lost[w.after_idx], count)
     jump = direction * (lost_after - lost_before)
 
     reason = np.zeros(count, dtype=np.uint8)
-    reason[np.minimum(travel_before, travel_after) < far] |= REJECT_SHORT_TRAVEL
+    reason[np.minimum(w.travel_before, w.travel_after) < far] |= REJECT_SHORT_TRAVEL
     sparse = np.minimum(samples_before, samples_after) < max(1, min_window_samples)
     reason[sparse] |= REJECT_SPARSE_WINDOW
 
     if max_accel_deg_s2 is not None:
         peak_accel = np.maximum(
-            _group_abs_max(before_label, _acceleration_at(t, commanded, before_idx), count),
-            _group_abs_max(after_label, _acceleration_at(t, commanded, after_idx), count),
+            _group_abs_max(w.before_label, _acceleration_at(t, commanded, w.before_idx), count),
+            _group_abs_max(w.after_label, _acceleration_at(t, commanded, w.after_idx), count),
         )
         reason[peak_accel > max_accel_deg_s2] |= REJECT_ACCELERATION
 
     windup = np.zeros(count)
     if current is not None:
-        mean_before, std_before = _group_mean_std(before_label, current[before_idx], count)
-        mean_after, std_after = _group_mean_std(after_label, current[after_idx], count)
-        unsteady = np.maximum(std_before, std_after)
-        step = np.abs(mean_after - mean_before)
-        candidates = reason == 0
-        with np.errstate(invalid="ignore"):
-            if max_current_std_a is not None:
-                transient = unsteady > max_current_std_a
-            else:
-                transient = np.zeros(count, dtype=bool)
-                transient[candidates] = _robust_outliers(
-                    unsteady[candidates], current_outlier_mads, two_sided=False, relative_floor=0.25
-                )
-            if max_current_step_a is not None:
-                transient |= step > max_current_step_a
-            else:
-                # the friction flip makes every step about 2 T_f / (torque per A); a load change
-                # between the windows moves it either way
-                unusual = np.zeros(count, dtype=bool)
-                unusual[candidates] = _robust_outliers(
-                    step[candidates], current_outlier_mads, two_sided=True, relative_floor=0.02
-                )
-                transient |= unusual
-        reason[transient] |= REJECT_CURRENT
-        drive_before = current_sign * mean_before * -direction
-        drive_after = current_sign * mean_after * direction
-        with np.errstate(invalid="ignore"):
-            reason[(drive_before <= 0) | (drive_after <= 0)] |= REJECT_NO_FLANK_CHANGE
-        if correct_windup:
-            torque_step = (mean_after - mean_before) * torque_per_amp_nm
-            windup = direction * torque_step / stiffness_nm_per_deg
+        windup = _current_checks(
+            w,
+            current,
+            direction,
+            reason,
+            max_current_std_a=max_current_std_a,
+            max_current_step_a=max_current_step_a,
+            current_outlier_mads=current_outlier_mads,
+            current_sign=current_sign,
+            stiffness_nm_per_deg=stiffness_nm_per_deg,
+            torque_per_amp_nm=torque_per_amp_nm,
+        )
     backlash = jump - windup
     accepted = (reason == 0) & np.isfinite(backlash)
     return ReversalSet(
@@ -422,8 +503,8 @@ def detect_reversals(
         jump_deg=jump,
         windup_deg=windup,
         backlash_deg=backlash,
-        travel_before_deg=travel_before,
-        travel_after_deg=travel_after,
+        travel_before_deg=w.travel_before,
+        travel_after_deg=w.travel_after,
         samples_before=samples_before,
         samples_after=samples_after,
         reason=reason,

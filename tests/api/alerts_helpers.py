@@ -9,6 +9,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import uvicorn
 
+from shimcast.config import Settings
+
 LIMIT_DEG = 0.005  # the default drive's backlash limit
 
 FAST = {
@@ -24,6 +26,13 @@ FAST = {
     "webhook_allowed_networks": ["127.0.0.0/8"],
 }
 """Settings of the delivery tests: retries in fractions of a second, no refresh timer."""
+
+
+def quiet_settings(db_url: str, **overrides) -> Settings:
+    """Settings of the tests that drive alerts by hand: no refresh timer, no delivery workers
+    (queued deliveries stay queued for the test to look at), reads need a key."""
+    base = {"public_read": False, "alerts_refresh_enabled": False, "alerts_worker_enabled": False}
+    return Settings(database_url=db_url, **{**base, **overrides})
 
 
 def free_port() -> int:

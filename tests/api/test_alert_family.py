@@ -4,7 +4,15 @@ alert in place (rule and severity follow), its wording, both units and the dashb
 from datetime import UTC, datetime, timedelta
 
 import pytest
-from alerts_helpers import LIMIT_DEG, adjust, alerts, exceed_limit, post_readings, readings
+from alerts_helpers import (
+    LIMIT_DEG,
+    adjust,
+    alerts,
+    exceed_limit,
+    post_readings,
+    quiet_settings,
+    readings,
+)
 from sqlalchemy import func, select
 
 from shimcast.alerts.models import AlertEvent
@@ -14,11 +22,8 @@ from shimcast.estimates.summary import EstimateSummary
 
 @pytest.fixture
 def settings(db_url) -> Settings:
-    return Settings(
-        database_url=db_url,
-        public_read=False,
-        alerts_refresh_enabled=False,
-        alerts_worker_enabled=False,
+    return quiet_settings(
+        db_url,
         alerts_planned_lead_days=3650.0,
         alerts_due_lead_days=0.0,
         public_base_url="https://shimcast.plant.example",

@@ -3,7 +3,7 @@
 from datetime import UTC, datetime, timedelta
 
 import pytest
-from alerts_helpers import LIMIT_DEG, alerts, by_rule, exceed_limit
+from alerts_helpers import LIMIT_DEG, alerts, by_rule, exceed_limit, quiet_settings
 from icalendar import Calendar
 
 from shimcast.config import Settings
@@ -13,13 +13,7 @@ JOBS = "/api/v1/heads/DSH-0001/axes/A/jobs"
 
 @pytest.fixture
 def settings(db_url) -> Settings:
-    return Settings(
-        database_url=db_url,
-        public_read=False,
-        alerts_refresh_enabled=False,
-        alerts_worker_enabled=False,
-        public_base_url="https://shimcast.plant.example/",
-    )
+    return quiet_settings(db_url, public_base_url="https://shimcast.plant.example/")
 
 
 def plan(client, auth, days=3.0, **extra) -> dict:

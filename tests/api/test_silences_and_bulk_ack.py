@@ -3,7 +3,15 @@
 from datetime import UTC, datetime, timedelta
 
 import pytest
-from alerts_helpers import LIMIT_DEG, adjust, alerts, by_rule, deliveries, exceed_limit
+from alerts_helpers import (
+    LIMIT_DEG,
+    adjust,
+    alerts,
+    by_rule,
+    deliveries,
+    exceed_limit,
+    quiet_settings,
+)
 from sqlalchemy import func, select
 
 from shimcast.alerts.delivery import Outcome, claim_due, record
@@ -15,12 +23,7 @@ from shimcast.fleet.models import Head
 
 @pytest.fixture
 def settings(db_url) -> Settings:
-    return Settings(
-        database_url=db_url,
-        public_read=False,
-        alerts_refresh_enabled=False,
-        alerts_worker_enabled=False,
-    )
+    return quiet_settings(db_url)
 
 
 def later(days: float) -> str:

@@ -24,6 +24,12 @@ class Settings(BaseSettings):
         ge=86_400.0,
         description="Idempotency-Key answers are kept at least this long (24 h or more).",
     )
+    idempotency_lease_s: float = Field(
+        default=300.0,
+        ge=30.0,
+        description="A retry takes over an Idempotency-Key whose first request claimed it this "
+        "long ago and neither answered nor committed a write (the server stopped before it did).",
+    )
     frontend_dir: str | None = None
     current_retention_days: float | None = Field(
         default=None,

@@ -81,14 +81,24 @@ AUDIT_INFO = "audit"
 ``shimcast.audit.service``): the request guard sets it, the first commit records it."""
 
 
+IDEMPOTENCY_INFO = "idempotency"
+"""``request.state`` and ``Session.info`` key of the (record id, claim token) of the
+Idempotency-Key a request holds (see ``shimcast.idempotency.service``): the idempotency
+middleware sets it, every commit of the request's session checks it."""
+
+
 def get_session(request: Request) -> Iterator[Session]:
     """FastAPI dependency: one session per request from the app's engine, closed afterwards.
 
-    A write request's session carries its audit context, so its commit is audited."""
+    A write request's session carries its audit context, so its commit is audited, and the
+    Idempotency-Key claim it holds, so its commit is tied to the key."""
     with request.app.state.sessionmaker() as session:
         audit = getattr(request.state, AUDIT_INFO, None)
         if audit is not None:
             session.info[AUDIT_INFO] = dict(audit)
+        claim = getattr(request.state, IDEMPOTENCY_INFO, None)
+        if claim is not None:
+            session.info[IDEMPOTENCY_INFO] = claim
         yield session
 
 

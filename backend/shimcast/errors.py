@@ -131,7 +131,8 @@ ERROR_DESCRIPTIONS = {
     401: "No key, or an unknown or revoked key.",
     403: "The key lacks the scope this route needs.",
     404: "No such head, axis or id.",
-    409: "Conflict: a duplicate, a resolved alert, or an Idempotency-Key still in use.",
+    409: "Conflict: a duplicate, a resolved alert, or an Idempotency-Key in use, taken over or "
+    "whose stored answer was lost.",
     413: "The body is over the route's byte cap or the batch over its row limit.",
     422: "A field is invalid; `loc` names it.",
     503: "The database is unreachable; nothing was stored. Retry after `Retry-After` seconds.",

@@ -25,6 +25,7 @@ from shimcast.estimates.router import router as estimates_router
 from shimcast.fleet.router import router as fleet_router
 from shimcast.fleet.router import summary_router as fleet_summary_router
 from shimcast.guard import RequestGuard
+from shimcast.idempotency import service as idempotency
 from shimcast.idempotency.middleware import IdempotencyMiddleware
 from shimcast.jobs.router import router as jobs_router
 from shimcast.measurements.router import fleet_router as fleet_backlash_router
@@ -82,6 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # two apps in one process (tests) or a CLI's sessions don't fire each other's.
     audit.install(app.state.sessionmaker)  # a write request's commit writes its audit entry
     install_commit_counts(app.state.sessionmaker)  # ingest counters move only on commit
+    idempotency.install(app.state.sessionmaker)  # a write commits only while it holds its key
     # The app's sessions carry the hub: committed alert events reach SSE and wake the workers.
     outbox.install(app.state.sessionmaker, hub)
     app.state.alerts_hub = hub

@@ -6,13 +6,14 @@ from datetime import UTC, datetime, timedelta
 
 import pytest
 from sqlalchemy import create_engine, func, insert, select, text
+from sqlalchemy.exc import OperationalError
 from typer.testing import CliRunner
 
 from shimcast.alerts.models import Alert
 from shimcast.auth.service import create_key
 from shimcast.cli import app as cli_app
 from shimcast.config import Settings, get_settings
-from shimcast.database import utcnow
+from shimcast.database import IDEMPOTENCY_INFO, utcnow
 from shimcast.fleet.models import Axis, Head
 from shimcast.fleet.service import get_axis
 from shimcast.idempotency import service as idempotency
@@ -118,7 +119,7 @@ def test_concurrent_claims_of_one_key_run_once(app, db_url):
         try:
             with app.state.sessionmaker() as session:
                 barrier.wait()
-                claims.append(idempotency.claim(session, "key:1", "k", "f" * 64, "/p"))
+                claims.append(idempotency.claim(session, "key:1", "k", "f" * 64, "/p", 300))
         except Exception as error:  # noqa: BLE001 - reported by the assertion
             errors.append(error)
 
@@ -138,7 +139,7 @@ def test_in_progress_key_is_409_and_kept_24_hours(client, auth, app, head):
         path = f"{BASE}/adjustments"
         body = client.build_request("POST", path, json=adjustment()).content
         print_ = idempotency.fingerprint("POST", path, b"", body)
-        assert idempotency.claim(session, f"key:{key_id}", "busy", print_, path).record_id
+        assert idempotency.claim(session, f"key:{key_id}", "busy", print_, path, 300).record_id
     headers = {**auth["maintain"], "Idempotency-Key": "busy", "Content-Type": "application/json"}
     response = client.post(path, content=body, headers=headers)
     assert response.status_code == 409 and response.headers["Retry-After"] == "1"
@@ -151,6 +152,83 @@ def test_in_progress_key_is_409_and_kept_24_hours(client, auth, app, head):
         assert idempotency.expire(session, 86_400) == 1
     with pytest.raises(ValueError):
         Settings(idempotency_retention_s=3600)
+
+
+def _claimed_elsewhere(app, client, key: str, minutes_ago: float) -> tuple[str, bytes, dict]:
+    """A claim of ``key`` for an adjustment, as a request of another process made it
+    ``minutes_ago`` and then vanished (no answer recorded, nothing committed)."""
+    path = f"{BASE}/adjustments"
+    body = client.build_request("POST", path, json=adjustment()).content
+    with app.state.sessionmaker() as session:
+        key_id = session.scalar(text("SELECT id FROM api_keys WHERE name = 'test-maintain'"))
+        print_ = idempotency.fingerprint("POST", path, b"", body)
+        assert idempotency.claim(session, f"key:{key_id}", key, print_, path, 300).record_id
+        session.execute(
+            IdempotencyRecord.__table__.update()
+            .where(IdempotencyRecord.key == key)
+            .values(created_at=utcnow() - timedelta(minutes=minutes_ago))
+        )
+        session.commit()
+    return path, body, {"Idempotency-Key": key, "Content-Type": "application/json"}
+
+
+def test_abandoned_claim_is_taken_over_after_the_lease(client, auth, app, head):
+    """The server stopped before the first request committed: within the lease a retry waits
+    (409), after it the retry runs, once."""
+    path, body, headers = _claimed_elsewhere(app, client, "vanished", minutes_ago=1)
+    headers = {**auth["maintain"], **headers}
+    assert client.post(path, content=body, headers=headers).status_code == 409
+    path, body, _ = _claimed_elsewhere(app, client, "vanished-long-ago", minutes_ago=6)
+    headers["Idempotency-Key"] = "vanished-long-ago"
+    first = client.post(path, content=body, headers=headers)
+    assert first.status_code == 201, first.text
+    again = client.post(path, content=body, headers=headers)
+    assert again.status_code == 201 and again.headers["Idempotent-Replayed"] == "true"
+    assert client.get(f"{BASE}/adjustments", headers=auth["read"]).json()["total"] == 1
+
+
+def test_committed_write_whose_answer_was_lost_is_never_run_again(
+    client, auth, app, head, monkeypatch
+):
+    """The database went away between the write's commit and recording its answer: the
+    client got its 201; a retry (even after the lease) is told the write is stored."""
+
+    def outage(*_args, **_kwargs):
+        raise OperationalError("UPDATE idempotency_keys", {}, Exception("connection lost"))
+
+    monkeypatch.setattr(idempotency, "complete", outage)
+    headers = {**auth["maintain"], "Idempotency-Key": "answer-lost"}
+    first = client.post(f"{BASE}/adjustments", json=adjustment(), headers=headers)
+    assert first.status_code == 201, first.text
+    monkeypatch.undo()
+    with app.state.sessionmaker() as session:
+        session.execute(
+            IdempotencyRecord.__table__.update().values(created_at=utcnow() - timedelta(hours=1))
+        )
+        session.commit()
+    retry = client.post(f"{BASE}/adjustments", json=adjustment(), headers=headers)
+    assert retry.status_code == 409, retry.text
+    assert retry.json()["detail"][0]["type"] == "idempotency_key_answer_lost"
+    assert client.get(f"{BASE}/adjustments", headers=auth["read"]).json()["total"] == 1
+
+
+def test_a_write_commits_only_while_its_request_holds_the_key(app, head):
+    """A request that ran past the lease and was taken over cannot commit afterwards."""
+    with app.state.sessionmaker() as session:
+        claim = idempotency.claim(session, "key:1", "slow", "f" * 64, "/p", 300)
+        session.execute(IdempotencyRecord.__table__.update().values(claim_token="a-retry-took-it"))
+        session.commit()
+    with app.state.sessionmaker() as session:
+        session.info[IDEMPOTENCY_INFO] = (claim.record_id, claim.token)
+        row = session.scalar(select(Head).where(Head.serial == head["serial"]))
+        row.site = "written by the overtaken request"
+        with pytest.raises(idempotency.KeyTakenOver):
+            session.commit()
+        session.rollback()
+    with app.state.sessionmaker() as session:
+        assert session.scalar(select(Head.site).where(Head.serial == head["serial"])) == "Augsburg"
+        record = session.get(IdempotencyRecord, claim.record_id)
+        assert record.committed_at is None
 
 
 # --- the natural key of backlash readings ----------------------------------------------------

@@ -6,6 +6,10 @@
 - The same key with another request: 422. A retry while the first is still running: 409 with
   ``Retry-After`` (it never runs twice at once; the database arbitrates, see ``service``).
 - A first request answered 4xx or 5xx stored nothing, so its key is forgotten and may be retried.
+- A first request whose answer was never recorded (the server stopped, or lost the database,
+  after the write): if its write committed, a retry gets 409 ``idempotency_key_answer_lost``
+  (never a second write); if not, a retry after ``idempotency_lease_s`` takes the key over and
+  runs (``service``).
 - Keys belong to the API key that sent them and are kept ``idempotency_retention_s`` (≥ 24 h).
 
 Runs inside the request guard, so the body is already capped and the key already checked.
@@ -22,6 +26,7 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from shimcast import errors
 from shimcast.auth.dependencies import GUARD_STATE
+from shimcast.database import IDEMPOTENCY_INFO
 from shimcast.guard import read_body, replay
 from shimcast.idempotency import service
 
@@ -68,7 +73,8 @@ class IdempotencyMiddleware:
             if time.monotonic() >= self.next_expiry:
                 self.next_expiry = time.monotonic() + EXPIRE_EVERY_S
                 service.expire(session, scope["app"].state.settings.idempotency_retention_s)
-            return service.claim(session, owner, key, print_, scope["path"])
+            lease_s = scope["app"].state.settings.idempotency_lease_s
+            return service.claim(session, owner, key, print_, scope["path"], lease_s)
 
     def _finish(self, scope: Scope, record_id: int, captured: dict) -> None:
         status = captured["status"]
@@ -80,8 +86,8 @@ class IdempotencyMiddleware:
                 else:
                     service.release(session, record_id)
         except DBAPIError:
-            # The record stays "in progress": retries get 409 until it expires, and the write is
-            # never run twice — the safe side when the outcome cannot be recorded.
+            # The record stays without an answer: a committed write marked it (retries get 409
+            # answer_lost), an uncommitted one did not (a retry after the lease runs it).
             log.exception("recording the answer to Idempotency-Key failed")
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
@@ -107,6 +113,7 @@ class IdempotencyMiddleware:
             await self._answer_stored(claim.stored, print_)(scope, receive, send)
             return
 
+        scope.setdefault("state", {})[IDEMPOTENCY_INFO] = (claim.record_id, claim.token)
         captured: dict = {"status": None, "headers": {}, "body": []}
 
         async def capture(message: Message) -> None:
@@ -134,6 +141,14 @@ class IdempotencyMiddleware:
                 422,
                 "this Idempotency-Key was used for another request (method, path or body)",
                 "idempotency_key_reused",
+            )
+        if stored.status is None and stored.committed_at is not None:
+            return _refuse(
+                409,
+                "the first request with this Idempotency-Key was stored, but its answer was not "
+                "recorded (the server stopped or lost its database in between); it is not run "
+                "again: read the resource to see the result",
+                "idempotency_key_answer_lost",
             )
         if stored.status is None:
             return _refuse(

@@ -12,7 +12,10 @@ class IdempotencyRecord(Base):
     """``status`` is None while the first request runs; then its status, headers and body.
 
     ``owner`` scopes keys per API key (``key:<id>``; ``public`` for keyless routes), so two
-    clients choosing the same key never see each other's answers.
+    clients choosing the same key never see each other's answers. ``claim_token`` names the
+    request that holds the key; its write transactions set ``committed_at`` (only while they
+    still hold it), so a key whose answer was never recorded tells "stored, answer lost" from
+    "never stored" (``shimcast.idempotency.service``).
     """
 
     __tablename__ = "idempotency_keys"
@@ -28,3 +31,5 @@ class IdempotencyRecord(Base):
     path: Mapped[str] = mapped_column(Text)
     created_at: Mapped[datetime] = mapped_column(default=utcnow, index=True)
     completed_at: Mapped[datetime | None] = mapped_column(nullable=True)
+    claim_token: Mapped[str | None] = mapped_column(String(32), nullable=True)
+    committed_at: Mapped[datetime | None] = mapped_column(nullable=True)

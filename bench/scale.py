@@ -10,10 +10,11 @@ The seeded fleet is kept: it is seeded once into a template database
 ``_50`` for the small fleet) whose comment records the seed parameters and the Alembic revision
 it was migrated to, and every run starts from ``CREATE DATABASE <--database> TEMPLATE …``
 (seconds instead of the 14–25 minutes of seeding). The template is seeded again only when the
-parameters differ, its schema revision is not one this code can migrate forward from (else it is
-migrated in place), or with ``--reseed``. ``--database`` names the
-run's copy (and ``<name>_small`` the small fleet's), so two runs can go side by side; the copies
-are dropped at the end unless ``--keep``. An advisory lock serialises seeding and copying.
+parameters differ or with ``--reseed``; a template at an older schema revision is migrated forward
+in place, one at a revision this code does not know (a newer branch's) stops the run (rebase).
+``--database`` names the run's copy (and ``<name>_small`` the small fleet's), so two runs can go
+side by side; the copies are dropped at the end unless ``--keep``. An advisory lock serialises
+seeding and copying.
 
 Seeding (``bench/fleetgen.py``, ``bulk=True``): heads and axes by Core inserts, readings and
 adjustments by COPY, then every axis's estimate row computed for real from the rows in memory by
@@ -180,6 +181,14 @@ def migratable(seeded: dict, wanted: dict) -> bool:
     return any(r.revision == seeded.get("alembic") for r in script.walk_revisions())
 
 
+def newer_schema(seeded: dict, wanted: dict) -> bool:
+    """The template's revision is not one of this code's: a newer branch migrated it."""
+    from alembic.script import ScriptDirectory
+
+    script = ScriptDirectory.from_config(alembic_config(""))
+    return seeded.get("alembic") not in {r.revision for r in script.walk_revisions()}
+
+
 @contextlib.contextmanager
 def seeded_copy(
     database: str | None, n_heads: int, *, reseed: bool, keep: bool, verbose: bool = True
@@ -201,6 +210,12 @@ def seeded_copy(
         admin.execute("SELECT pg_advisory_lock(hashtext(%s))", (template,))
         try:
             marker = read_marker(admin, template)
+            if not reseed and marker is not None and newer_schema(marker["params"], wanted):
+                raise SystemExit(
+                    f"template {template} is at schema revision {marker['params']['alembic']}, "
+                    f"which this code does not know (its head: {wanted['alembic']}): rebase "
+                    "onto main, or --reseed to seed it again at this code's revision"
+                )
             if not reseed and marker is not None and migratable(marker["params"], wanted):
                 # Migrated forward in place, as a deployment would be: no reseed for a new index.
                 print(f"migrating template {template} {marker['params']['alembic']} → head")
@@ -329,10 +344,9 @@ def list_p50_ms(big_url: str, small_url: str, runs: int, params: dict) -> tuple[
     return statistics.median(times["big"]), statistics.median(times["small"])
 
 
-def campaign(base_urls, serials, key, clients, batch, when):
-    """One reading per axis, in batches of ``batch`` readings (``POST /api/v1/backlash``),
-    posted by ``clients`` threads spread over the replicas."""
-    rows = [
+def campaign_rows(serials: list[str], when: datetime) -> list[dict]:
+    """The campaign's readings: one per axis (``serials`` × A, C), measured on the day ``when``."""
+    return [
         {
             "serial": serial,
             "axis": axis,
@@ -344,6 +358,12 @@ def campaign(base_urls, serials, key, clients, batch, when):
         }
         for i, (serial, axis) in enumerate((s, a) for s in serials for a in ("A", "C"))
     ]
+
+
+def campaign(base_urls, serials, key, clients, batch, when):
+    """One reading per axis, in batches of ``batch`` readings (``POST /api/v1/backlash``),
+    posted by ``clients`` threads spread over the replicas."""
+    rows = campaign_rows(serials, when)
     batches = [rows[i : i + batch] for i in range(0, len(rows), batch)]
     headers = {"Authorization": f"Bearer {key}"}
     local = threading.local()

@@ -11,7 +11,9 @@ from shimcast.auth.service import create_key
 from shimcast.config import Settings
 from shimcast.core.estimation import STATUS_RANK
 from shimcast.demo import load_demo
+from shimcast.fleet.schemas import HeadOut
 from shimcast.main import create_app
+from shimcast.schemas import Page
 
 FAR = float("inf")
 
@@ -159,3 +161,29 @@ def test_bad_sort_and_summary_parameters_are_422(fleet):
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "horizon_days"]
     bad = fleet.get("/api/v1/heads?alerts=sometimes")
     assert bad.status_code == 422 and bad.json()["detail"][0]["loc"] == ["query", "alerts"]
+
+
+def test_list_writes_what_the_response_model_writes(fleet):
+    """The list is written from plain dicts without the response model (fleet/router.py): each
+    head is the document the model-validated head view answers (values, time format, key order),
+    and the page validates against the documented ``Page[HeadOut]`` and dumps back unchanged."""
+    page = fleet.get("/api/v1/heads", params={"limit": 5000, "sort": "due"}).json()
+    assert len(page["items"]) == 11
+    dumped = Page[HeadOut].model_validate(page).model_dump(mode="json")
+    assert dumped == page
+    assert _key_order(dumped) == _key_order(page)
+    times = 0
+    for head in page["items"]:
+        one = fleet.get(f"/api/v1/heads/{head['serial']}").json()
+        assert one == head
+        assert _key_order(one) == _key_order(head)
+        times += sum(bool(a["last_measured_at"]) + bool(a["due_p50"]) for a in head["axes"])
+    assert times > 10  # times are compared as written, not only None
+
+
+def _key_order(value):
+    if isinstance(value, dict):
+        return [(key, _key_order(item)) for key, item in value.items()]
+    if isinstance(value, list):
+        return [_key_order(item) for item in value]
+    return None

@@ -2,7 +2,8 @@
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Depends, Query
+import orjson
+from fastapi import APIRouter, Depends, Query, Response
 
 from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
@@ -56,7 +57,7 @@ def fleet_filter(
 FleetFilterDep = Annotated[service.FleetFilter, Depends(fleet_filter)]
 
 
-@router.get("", dependencies=[Depends(require_scope("read"))])
+@router.get("", response_model=Page[HeadOut], dependencies=[Depends(require_scope("read"))])
 def list_heads(
     session: SessionDep,
     settings: SettingsDep,
@@ -64,10 +65,15 @@ def list_heads(
     sort: Annotated[FleetSort, Query(description=SORT_DOC)] = "serial",
     limit: Limit = 100,
     offset: Offset = 0,
-) -> Page[HeadOut]:
-    return service.list_heads(
+) -> Response:
+    # The page is written by orjson from the service's plain dicts (in HeadOut's field order,
+    # times in RFC 3339 with Z as pydantic writes them), not validated and dumped through the
+    # response model head by head: that was a third of a 200-head page's cost
+    # (docs/benchmarks-scale.md). Page[HeadOut] still documents the answer.
+    page = service.list_heads(
         session, fleet, sort=sort, limit=limit, offset=offset, settings=settings
     )
+    return Response(orjson.dumps(page, option=orjson.OPT_UTC_Z), media_type="application/json")
 
 
 @summary_router.get("/summary", dependencies=[Depends(require_scope("read"))])

@@ -15,13 +15,9 @@ from shimcast.core.mechanics import WormDrive, default_wheel_pitch_radius_mm, ge
 from shimcast.database import UTCDateTime
 from shimcast.errors import Conflict, NotFound, Unprocessable, problem
 from shimcast.estimates.models import AxisEstimate
-from shimcast.estimates.summary import SUMMARY_FIELDS, summary_of
+from shimcast.estimates.summary import summary_of
 from shimcast.fleet.models import AXIS_NAMES, DRIVE_FIELDS, Axis, Head
-from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadPatch
-from shimcast.paging import page_of
-from shimcast.schemas import Page
-
-SUMMARY = frozenset(SUMMARY_FIELDS)
+from shimcast.fleet.schemas import AxisSummary, DriveIn, HeadCreate, HeadOut, HeadPatch
 
 # A head's status is its worst axis's, by the estimation core's order
 # (overdue > due > review > plan > ok > unknown).
@@ -148,17 +144,6 @@ def replace_drive(session: Session, axis: Axis, body: DriveIn) -> Axis:
     return axis
 
 
-def open_alert_counts(session: Session, axis_ids: Sequence[int]) -> dict[int, int]:
-    if not axis_ids:
-        return {}
-    rows = session.execute(
-        select(Alert.axis_id, func.count())
-        .where(Alert.axis_id.in_(axis_ids), Alert.status.in_(OPEN_STATUSES))
-        .group_by(Alert.axis_id)
-    )
-    return dict(rows.all())
-
-
 def is_stale(last_measured_at: datetime | None, now: datetime, interval_days: float) -> bool:
     """Stale: measured once, but not within the site's reading interval. Never measured is
     ``unknown`` (no estimate yet), not stale."""
@@ -169,51 +154,14 @@ def is_stale(last_measured_at: datetime | None, now: datetime, interval_days: fl
     return now - last_measured_at > timedelta(days=interval_days)
 
 
-SHOWN = tuple(name for name in AxisSummary.model_fields if name in SUMMARY)
-"""The summary fields an axis line shows, in the line's field order."""
-
-
-def axis_summary(
-    name: str,
-    limit_deg: float,
-    summary,
-    open_alerts: int,
-    stale_after_days: float,
-    wheel_pitch_radius_mm: float,
-    now: datetime,
-) -> dict:
-    """An axis's line in the fleet and head views (``AxisSummary``'s fields, as a dict): its
-    estimate summary (an ``EstimateSummary``, or a row holding its columns) and what is beside
-    it. Built as a dict, not a model: the fleet list makes hundreds per page and the response
-    model checks them once."""
-    line = {field: getattr(summary, field) for field in SHOWN}
-    line["status"] = line["status"] or "unknown"
-    line.update(
-        name=name,
-        limit_deg=limit_deg,
-        open_alerts=open_alerts,
-        stale=is_stale(line["last_measured_at"], now, stale_after_days),
-        wheel_pitch_radius_mm=wheel_pitch_radius_mm,
-    )
-    return line
-
-
 def axis_view(session: Session, axis: Axis, settings: Settings) -> dict:
-    """One axis: its summary, serial, reading count and drive."""
-    summary = summary_of(session.get(AxisEstimate, axis.id))
-    line = axis_summary(
-        axis.name,
-        axis.backlash_limit_deg,
-        summary,
-        open_alert_counts(session, [axis.id]).get(axis.id, 0),
-        settings.stale_after_days_for(axis.head.site),
-        drive_of(axis).effective_wheel_pitch_radius_mm,
-        datetime.now(UTC),
-    )
+    """One axis: its line (as in the fleet list), serial, reading count and drive."""
+    head = _lines(session, _by_id([axis.head_id]).subquery(), settings)[0]
+    line = next(line for line in head["axes"] if line["name"] == axis.name)
     return {
         **line,
-        "serial": axis.head.serial,
-        "n_readings": summary.n_readings,
+        "serial": head["serial"],
+        "n_readings": summary_of(session.get(AxisEstimate, axis.id)).n_readings,
         "drive": drive_out(axis),
     }
 
@@ -234,78 +182,88 @@ def _head_filter(query: Select, site: str | None, q: str | None) -> Select:
     return query
 
 
-def _summaries(session: Session, head_ids, settings: Settings) -> list[dict]:
-    """Heads with their axis summaries from one joined query over the stored summary columns.
+HEAD_KEYS = tuple(HeadOut.model_fields)
+LINE_KEYS = tuple(AxisSummary.model_fields)
+"""The keys of a head and of an axis line in the fleet list, in the response models' order: the
+list is written as JSON from plain dicts (``HeadOut`` documents it, a test holds them to it)."""
+DERIVED = ("stale", "wheel_pitch_radius_mm")  # computed per line, the last of its keys
+STORED_KEYS = LINE_KEYS[: -len(DERIVED)]
+assert LINE_KEYS[-len(DERIVED) :] == DERIVED
 
-    ``head_ids`` is a subquery of head ids, so the cost follows the number of heads, not the
-    length of their history; the filter state JSON is never read here.
-    """
-    # Counted per axis of the page (index on alerts.axis_id), not grouped over the whole fleet's
-    # open alerts: the page costs the same on 50 heads as on 10,000 (bench/scale.py).
-    open_alerts = (
+
+def _line_columns():
+    """The columns of an axis line's stored keys, in ``LINE_KEYS`` order."""
+    open_alerts = (  # per axis of the page (index on alerts.axis_id), not fleet-wide
         select(func.count())
         .where(Alert.axis_id == Axis.id, Alert.status.in_(OPEN_STATUSES))
         .correlate(Axis)
         .scalar_subquery()
     )
-    e = AxisEstimate
-    rows = session.execute(
-        select(
-            Head.serial,
-            Head.name,
-            Head.machine,
-            Head.site,
-            Axis.name.label("axis"),
-            Axis.backlash_limit_deg,
-            Axis.wheel_pitch_radius_mm,
-            Axis.lead_mm,
-            Axis.worm_starts,
-            Axis.wheel_teeth,
-            open_alerts.label("open_alerts"),
-            *(getattr(e, name) for name in SUMMARY_FIELDS),
+    named = {"name": Axis.name, "limit_deg": Axis.backlash_limit_deg, "open_alerts": open_alerts}
+    return [named[key] if key in named else getattr(AxisEstimate, key) for key in STORED_KEYS]
+
+
+def _lines(session: Session, heads, settings: Settings) -> list[dict]:
+    """Heads with their axis lines (``HeadOut``'s fields, as dicts) from one joined query over
+    the stored summary columns; ``heads`` is a subquery of the heads' ``id`` and ``position``
+    (their order in the answer).
+
+    The cost follows the number of heads, not the length of their history or the fleet's size:
+    only the columns a line shows are read (never the filter state JSON), rows are unpacked as
+    tuples, and no model is built per head or axis.
+    """
+    rows = (
+        session.connection()
+        .execute(  # Core rows: no ORM result layer
+            select(
+                Head.serial,
+                Head.name,
+                Head.machine,
+                Head.site,
+                Axis.lead_mm,
+                Axis.worm_starts,
+                Axis.wheel_teeth,
+                Axis.wheel_pitch_radius_mm,
+                *_line_columns(),
+            )
+            .join(heads, heads.c.id == Head.id)
+            .outerjoin(Axis, Axis.head_id == Head.id)
+            .outerjoin(AxisEstimate, AxisEstimate.axis_id == Axis.id)
+            .order_by(heads.c.position, Axis.name)
         )
-        .where(Head.id.in_(head_ids))
-        .outerjoin(Axis, Axis.head_id == Head.id)
-        .outerjoin(e, e.axis_id == Axis.id)
-        .order_by(Head.serial, Axis.name)
-    ).all()
-    heads: list[dict] = []
+        .all()
+    )
+    out: list[dict] = []
     now = datetime.now(UTC)
-    for row in rows:
-        if not heads or heads[-1]["serial"] != row.serial:
-            heads.append(
-                {
-                    "serial": row.serial,
-                    "name": row.name,
-                    "machine": row.machine,
-                    "site": row.site,
-                    "axes": [],
-                }
-            )
-        if row.axis is None:
+    head: dict = {"serial": None}
+    for serial, name, machine, site, lead_mm, starts, teeth, r_p_mm, *values in rows:
+        if head["serial"] != serial:
+            values_of_head = (serial, name, machine, site, "unknown", False, [])
+            head = dict(zip(HEAD_KEYS, values_of_head, strict=True))
+            out.append(head)
+            stale_days = settings.stale_after_days_for(site)
+        if values[0] is None:  # a head without axes (outer join)
             continue
-        r_p_mm = row.wheel_pitch_radius_mm
+        line = dict(zip(STORED_KEYS, values, strict=True))
+        line["status"] = line["status"] or "unknown"
+        line["stale"] = is_stale(line["last_measured_at"], now, stale_days)
         if r_p_mm is None:
-            r_p_mm = default_wheel_pitch_radius_mm(row.lead_mm, row.worm_starts, row.wheel_teeth)
-        heads[-1]["axes"].append(
-            axis_summary(
-                row.axis,
-                row.backlash_limit_deg,
-                row,  # the summary columns, read as they are
-                row.open_alerts,
-                settings.stale_after_days_for(row.site),
-                r_p_mm,
-                now,
-            )
-        )
-    for head in heads:
+            r_p_mm = default_wheel_pitch_radius_mm(lead_mm, starts, teeth)
+        line["wheel_pitch_radius_mm"] = r_p_mm
+        head["axes"].append(line)
+    for head in out:
         head["status"] = worst_status(axis["status"] for axis in head["axes"])
         head["stale"] = any(axis["stale"] for axis in head["axes"])
-    return heads
+    return out
+
+
+def _by_id(head_ids):
+    """``_lines``'s ``heads`` for given head ids (or a subquery of them), in id order."""
+    return select(Head.id.label("id"), Head.id.label("position")).where(Head.id.in_(head_ids))
 
 
 def head_view(session: Session, head: Head, settings: Settings) -> dict:
-    return _summaries(session, select(Head.id).where(Head.id == head.id), settings)[0]
+    return _lines(session, _by_id([head.id]).subquery(), settings)[0]
 
 
 SORTS = ("serial", "due", "backlash")
@@ -383,9 +341,7 @@ def _head_keys(settings: Settings, now: datetime):
 def _keyed_heads(fleet: FleetFilter, settings: Settings, now: datetime):
     """(query of head ids joined with their keys, filtered by ``fleet``, the keys subquery)."""
     keys = _head_keys(settings, now)
-    query = _head_filter(
-        select(Head.id, Head.serial).join(keys, keys.c.head_id == Head.id), fleet.site, fleet.q
-    )
+    query = _head_filter(select(Head.id).join(keys, keys.c.head_id == Head.id), fleet.site, fleet.q)
     if fleet.status is not None:
         query = query.where(keys.c.rank == STATUS_RANK[fleet.status])
     if fleet.stale is not None:
@@ -403,27 +359,34 @@ def list_heads(
     offset: int,
     settings: Settings,
     sort: str = "serial",
-) -> Page:
-    """One page of heads (the filters and the order in the query: the page costs what it shows,
-    whatever the fleet's size) and the number of heads the filters select."""
-
-    def views(rows) -> list[dict]:  # the page's heads, in the page's order
-        if not rows:
-            return []
-        by_serial = {v["serial"]: v for v in _summaries(session, [r.id for r in rows], settings)}
-        return [by_serial[row.serial] for row in rows]
-
-    if not fleet.derived and sort == "serial":  # the plain path: no per-head keys needed
-        query = _head_filter(select(Head.id, Head.serial), fleet.site, fleet.q)
-        return page_of(session, query, (Head.serial,), limit, offset, items=views)
-    query, keys = _keyed_heads(fleet, settings, datetime.now(UTC))
+) -> dict:
+    """One page of heads, ``{"total", "items"}`` as plain data (``Page[HeadOut]``'s shape): the
+    filters and the order in the query, the page's lines in one more, so the page costs what it
+    shows whatever the fleet's size. The total counts the heads the filters select; it needs
+    the per-head keys only when a filter is on a derived value."""
+    selected = _head_filter(select(Head.id), fleet.site, fleet.q)
+    if fleet.derived or sort != "serial":
+        query, keys = _keyed_heads(fleet, settings, datetime.now(UTC))
+    else:  # the plain path: no per-head keys needed
+        query, keys = selected, None
     if sort == "due":
         order = (keys.c.due.is_(None), keys.c.due, keys.c.rank.desc(), Head.serial)
     elif sort == "backlash":
         order = (keys.c.load.is_(None), keys.c.load.desc(), Head.serial)
     else:
         order = (Head.serial,)
-    return page_of(session, query, order, limit, offset, items=views)
+    counted = query if fleet.derived else selected
+    total = session.scalar(select(func.count()).select_from(counted.subquery())) or 0
+    if not total or offset >= total:
+        return {"total": total, "items": []}
+    page = (
+        query.add_columns(func.row_number().over(order_by=order).label("position"))
+        .order_by(*order)
+        .limit(limit)
+        .offset(offset)
+        .subquery("page")
+    )
+    return {"total": total, "items": _lines(session, page, settings)}
 
 
 def fleet_summary(
@@ -441,15 +404,14 @@ def fleet_summary(
     now = datetime.now(UTC)
     query, keys = _keyed_heads(fleet, settings, now)
     heads = query.add_columns(keys.c.rank, keys.c.stale, keys.c.alerts).subquery()
-    by_rank = dict(session.execute(select(heads.c.rank, func.count()).group_by(heads.c.rank)).all())
-    n_stale, n_alerting = session.execute(
+    by_rank = session.execute(  # one pass over the per-head keys: counts per status
         select(
-            func.coalesce(func.sum(heads.c.stale), 0), func.coalesce(func.sum(heads.c.alerts), 0)
-        )
-    ).one()
+            heads.c.rank, func.count(), func.sum(heads.c.stale), func.sum(heads.c.alerts)
+        ).group_by(heads.c.rank)
+    ).all()
     rank_to_status = {rank: status for status, rank in STATUS_RANK.items()}
     by_status = dict.fromkeys(sorted(STATUS_RANK, key=STATUS_RANK.get, reverse=True), 0)
-    for rank, count in by_rank.items():
+    for rank, count, _, _ in by_rank:
         by_status[rank_to_status.get(rank, "unknown")] += count
     e = AxisEstimate
     axis_due = case((e.status == "overdue", literal(now, UTCDateTime())), else_=e.due_p50)
@@ -458,9 +420,11 @@ def fleet_summary(
         select(Axis.head_id, Head.serial, Axis.name, axis_due.label("due"))
         .join(Head, Head.id == Axis.head_id)
         .outerjoin(e, e.axis_id == Axis.id)
-        .where(Head.id.in_(select(heads.c.id)))
-        .subquery()
     )
+    if fleet != FleetFilter():  # the heads selected; the whole fleet needs no keys
+        selected = query if fleet.derived else _head_filter(select(Head.id), fleet.site, fleet.q)
+        axes = axes.where(Head.id.in_(selected))
+    axes = axes.subquery()
     n_within, n_later, n_unknown = session.execute(
         select(
             func.count().filter(axes.c.due <= end),
@@ -476,7 +440,7 @@ def fleet_summary(
     ).all()
     lines = {}
     if soonest:
-        page = _summaries(session, sorted({r.head_id for r in soonest}), settings)
+        page = _lines(session, _by_id(sorted({r.head_id for r in soonest})).subquery(), settings)
         lines = {(h["serial"], a["name"]): a for h in page for a in h["axes"]}
     sites = session.scalars(
         select(Head.site).where(Head.site != "").distinct().order_by(Head.site)
@@ -484,8 +448,8 @@ def fleet_summary(
     return {
         "heads": sum(by_status.values()),
         "by_status": by_status,
-        "stale": int(n_stale),
-        "with_open_alerts": int(n_alerting),
+        "stale": int(sum(row[2] or 0 for row in by_rank)),
+        "with_open_alerts": int(sum(row[3] or 0 for row in by_rank)),
         "sites": list(sites),
         "due": {
             "horizon_days": horizon_days,

@@ -1,6 +1,8 @@
 """Dashboard speed in headless Chromium: the fleet page with 2,000 heads and the axis page with
 10 years of weekly readings and a year of motor current, from navigation to the pages' ready flag
-(``document.body.dataset.ready``, set after the table and every chart are drawn).
+(``document.body.dataset.ready``, set after the table and every chart are drawn; the fleet page
+also sets ``tableReady`` when its table and status counts are painted, before it loads plotly.js
+for its chart: both are printed).
 
     .venv/bin/python bench/dashboard.py [--dialect postgresql|sqlite] [--heads 2000] [--runs 5]
         [--baseline-frontend DIR] [--pages fleet,axis]
@@ -45,7 +47,11 @@ CHROMIUM_ARGS = [
 TARGET_MS = {"fleet": 1500.0, "axis": 1000.0}
 
 
-def _ready_ms(page, url: str) -> float:
+def _ready_times(page, url: str) -> tuple[float, float]:
+    """(table ready, ready) in ms since navigation start: the fleet page's ``tableReadyMs``
+    (its table and status counts painted, before plotly.js is loaded for the chart) and
+    ``readyMs`` (everything drawn, the chart too); a page without a table flag gives its ready
+    time twice."""
     errors: list[str] = []
     page.on("console", lambda m: m.type == "error" and errors.append(m.text))
     page.on("pageerror", lambda e: errors.append(str(e)))
@@ -53,7 +59,13 @@ def _ready_ms(page, url: str) -> float:
     page.wait_for_function("document.body.dataset.ready === '1'", timeout=60_000)
     if errors:
         raise RuntimeError(f"console errors on {url}: {errors}")
-    return float(page.evaluate("document.body.dataset.readyMs"))
+    ready_ms = float(page.evaluate("document.body.dataset.readyMs"))
+    table_ms = page.evaluate("document.body.dataset.tableReadyMs")
+    return (float(table_ms) if table_ms else ready_ms), ready_ms
+
+
+def _ready_ms(page, url: str) -> float:
+    return _ready_times(page, url)[1]
 
 
 def time_page(playwright, browser, url: str, runs: int, viewport=(1366, 900)) -> dict:
@@ -65,7 +77,7 @@ def time_page(playwright, browser, url: str, runs: int, viewport=(1366, 900)) ->
     cold = []
     for _ in range(runs + 1):
         context = browser.new_context(viewport=size)
-        cold.append(_ready_ms(context.new_page(), url))
+        cold.append(_ready_times(context.new_page(), url))
         context.close()
     with tempfile.TemporaryDirectory() as profile:
         context = playwright.chromium.launch_persistent_context(
@@ -74,10 +86,15 @@ def time_page(playwright, browser, url: str, runs: int, viewport=(1366, 900)) ->
         warm = []
         for _ in range(runs + 2):
             page = context.new_page()
-            warm.append(_ready_ms(page, url))
+            warm.append(_ready_times(page, url))
             page.close()
         context.close()
-    return {"cold": cold[1:], "warm": warm[2:]}
+    return {
+        "cold": [ready for _, ready in cold[1:]],
+        "warm": [ready for _, ready in warm[2:]],
+        "cold_table": [table for table, _ in cold[1:]],
+        "warm_table": [table for table, _ in warm[2:]],
+    }
 
 
 def serve_frontends(stack: ExitStack, database_url: str, fronts: dict) -> dict[str, str]:
@@ -115,10 +132,14 @@ def compare_frontends(browser, database_url: str, path: str, baseline: str, runs
 
 def summary(name: str, timings: dict[str, list[float]]) -> str:
     lines = []
-    for cache, times in timings.items():
+    for key, times in timings.items():
+        cache, _, flag = key.partition("_")
+        if flag and times == timings[cache]:
+            continue  # no table flag on this page: its ready time twice
+        label = f"{cache} cache, {'table ready' if flag else 'ready (all drawn)'}"
         verdict = "meets" if statistics.median(times) < TARGET_MS[name] else "MISSES"
         lines.append(
-            f"{name} ({cache} cache): median {statistics.median(times):.0f} ms, "
+            f"{name} ({label}): median {statistics.median(times):.0f} ms, "
             f"min {min(times):.0f}, max {max(times):.0f} over {len(times)} runs "
             f"({verdict} the {TARGET_MS[name]:.0f} ms target)"
         )

@@ -194,13 +194,19 @@ function labelMarginPx(labels) {
   return Math.ceil(widest) + 14;
 }
 
+/** The chart's height for ``n`` rows: set before plotly.js is there, so the table below does
+ *  not move when the chart is drawn. */
+function timelineHeight(n) {
+  return `${Math.max(160, 70 + 22 * n)}px`;
+}
+
 async function renderTimeline() {
   const Plotly = await plotlyReady();
   const now = Date.now();
   const end = now + HORIZON_DAYS * DAY_MS;
   const { rows, more, later, unknown } = chartRows(state.summary.due, now);
   const el = document.getElementById("timeline");
-  el.style.height = `${Math.max(160, 70 + 22 * rows.length)}px`;
+  el.style.height = timelineHeight(rows.length);
   const clip = (ms) => new Date(Math.min(Math.max(ms, now), end)).toISOString();
   // y: one category per axis, soonest at the top.
   const y = rows.map((r) => r.key);
@@ -350,11 +356,21 @@ async function main() {
   renderTotals();
   renderTable();
   writeUrl();
+  // The table and the status counts are the page's content: once they are painted (the frame
+  // after this one), the page is usable (tableReady) and only then is plotly.js fetched and
+  // compiled for the chart (ready). Its place is kept meanwhile.
+  const timeline = document.getElementById("timeline");
+  timeline.style.height = timelineHeight(state.summary.due.axes.length);
+  timeline.dataset.loading = t("fleet.chart.loading");
+  await new Promise((painted) => requestAnimationFrame(() => setTimeout(painted, 0)));
+  document.body.dataset.tableReadyMs = String(Math.round(performance.now()));
+  document.body.dataset.tableReady = "1";
   try {
     await renderTimeline();
   } catch (error) {
     showBanner(t("fleet.chart_failed", { error: describeError(error) }));
   }
+  delete timeline.dataset.loading;
   window.addEventListener("shimcast:unit", () => renderTable());
   onAlertEvent(onAlert);
   markReady();

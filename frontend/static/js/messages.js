@@ -111,6 +111,7 @@ const en = {
   "fleet.chart.job_late": "planned after P90",
   "fleet.chart.note": "One row per axis due within 12 months, soonest first (overdue at today); click a row to open the axis. A red × marks a job planned after the axis's P90.",
   "fleet.chart.empty": "No axis falls due within 12 months.",
+  "fleet.chart.loading": "Loading the chart…",
   "fleet.chart.more": { one: "{n} more axis falls due within the year (see the table).", other: "{n} more axes fall due within the year (see the table)." },
   "fleet.chart.later": "{later} due later, {unknown} without a due date.",
 
@@ -565,6 +566,7 @@ const de = {
   "fleet.chart.job_late": "nach P90 geplant",
   "fleet.chart.note": "Eine Zeile je Achse, die innerhalb von 12 Monaten fällig wird, früheste zuerst (überfällige bei heute); ein Klick öffnet die Achse. Ein rotes × markiert einen Auftrag, der nach dem P90 der Achse geplant ist.",
   "fleet.chart.empty": "Keine Achse wird innerhalb von 12 Monaten fällig.",
+  "fleet.chart.loading": "Diagramm wird geladen…",
   "fleet.chart.more": { one: "{n} weitere Achse wird im Jahr fällig (siehe Tabelle).", other: "{n} weitere Achsen werden im Jahr fällig (siehe Tabelle)." },
   "fleet.chart.later": "{later} später fällig, {unknown} ohne Fälligkeit.",
 

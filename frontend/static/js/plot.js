@@ -1,4 +1,5 @@
-// plotly.js is loaded async (from /vendor) so that data requests start while it parses.
+// plotly.js is loaded async (from /vendor) so that data requests start while it parses, or on
+// demand (plotlyReady).
 import { lang, locale } from "./i18n.js";
 
 const DAY_MS = 86_400_000;
@@ -37,10 +38,17 @@ function registerLocale(Plotly) {
 }
 
 let ready = null;
+/** plotly.js, once loaded: from the page's ``<script id="plotly-js" async>``, or, on a page
+ *  without one (the fleet page asks for it after its table is painted), from a script added
+ *  here on the first call. */
 export function plotlyReady() {
   if (!ready) {
     ready = (window.Plotly ? Promise.resolve(window.Plotly) : new Promise((resolve, reject) => {
-      const script = document.getElementById("plotly-js");
+      let script = document.getElementById("plotly-js");
+      if (!script) {
+        script = Object.assign(document.createElement("script"), { id: "plotly-js", src: "/vendor/plotly.min.js", async: true });
+        document.head.append(script);
+      }
       script.addEventListener("load", () => resolve(window.Plotly));
       script.addEventListener("error", () => reject(new Error("plotly.js did not load")));
     })).then((Plotly) => {

@@ -205,34 +205,31 @@ def _line_columns():
 
 def _lines(session: Session, heads, settings: Settings) -> list[dict]:
     """Heads with their axis lines (``HeadOut``'s fields, as dicts) from one joined query over
-    the stored summary columns; ``heads`` is a subquery of the heads' ``id`` and ``position``
-    (their order in the answer).
+    the stored summary columns; ``heads`` is a subquery of the heads (``HEAD_COLUMNS``) and
+    their ``position`` in the answer.
 
     The cost follows the number of heads, not the length of their history or the fleet's size:
     only the columns a line shows are read (never the filter state JSON), rows are unpacked as
     tuples, and no model is built per head or axis.
     """
-    rows = (
-        session.connection()
-        .execute(  # Core rows: no ORM result layer
-            select(
-                Head.serial,
-                Head.name,
-                Head.machine,
-                Head.site,
-                Axis.lead_mm,
-                Axis.worm_starts,
-                Axis.wheel_teeth,
-                Axis.wheel_pitch_radius_mm,
-                *_line_columns(),
-            )
-            .join(heads, heads.c.id == Head.id)
-            .outerjoin(Axis, Axis.head_id == Head.id)
-            .outerjoin(AxisEstimate, AxisEstimate.axis_id == Axis.id)
-            .order_by(heads.c.position, Axis.name)
+    query = (
+        select(
+            heads.c.serial,
+            heads.c.name,
+            heads.c.machine,
+            heads.c.site,
+            Axis.lead_mm,
+            Axis.worm_starts,
+            Axis.wheel_teeth,
+            Axis.wheel_pitch_radius_mm,
+            *_line_columns(),
         )
-        .all()
+        .select_from(heads)
+        .outerjoin(Axis, Axis.head_id == heads.c.id)
+        .outerjoin(AxisEstimate, AxisEstimate.axis_id == Axis.id)
+        .order_by(heads.c.position, Axis.name)
     )
+    rows = session.connection().execute(query).all()  # Core rows: no ORM result layer
     out: list[dict] = []
     now = datetime.now(UTC)
     head: dict = {"serial": None}
@@ -257,9 +254,12 @@ def _lines(session: Session, heads, settings: Settings) -> list[dict]:
     return out
 
 
+HEAD_COLUMNS = (Head.id, Head.serial, Head.name, Head.machine, Head.site)
+
+
 def _by_id(head_ids):
-    """``_lines``'s ``heads`` for given head ids (or a subquery of them), in id order."""
-    return select(Head.id.label("id"), Head.id.label("position")).where(Head.id.in_(head_ids))
+    """``_lines``'s ``heads`` for given head ids, in id order."""
+    return select(*HEAD_COLUMNS, Head.id.label("position")).where(Head.id.in_(head_ids))
 
 
 def head_view(session: Session, head: Head, settings: Settings) -> dict:
@@ -380,7 +380,9 @@ def list_heads(
     if not total or offset >= total:
         return {"total": total, "items": []}
     page = (
-        query.add_columns(func.row_number().over(order_by=order).label("position"))
+        query.add_columns(
+            *HEAD_COLUMNS[1:], func.row_number().over(order_by=order).label("position")
+        )
         .order_by(*order)
         .limit(limit)
         .offset(offset)

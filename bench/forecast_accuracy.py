@@ -39,13 +39,18 @@ constant defaults instead); the chosen settings are printed with the fit.
 temporary package, fitted the same way, for the side-by-side comparison.
 
     .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N] [--data sim|phm|both]
-        [--reps N] [--accel fit|default]
+        [--reps N] [--accel fit|default] [--forecast analytic|mc] [--mc-seed N]
+
+``--forecast mc``: ours (and the tuning's crossing forecasts) use the Monte-Carlo reference
+instead of the closed-form first-passage CDF (the default), to compare the two on the same draws
+(``--mc-seed``: the Monte Carlo's seed, 0 as in the service).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import importlib
 import math
 import subprocess
@@ -67,6 +72,7 @@ from shimcast.core.estimation import (
     fleet_growth_prior,
     forecast,
     replay,
+    tuning,
     update,
 )
 
@@ -211,7 +217,7 @@ def today_estimation():
 def kalman_due(axis: SimAxis, params: FilterParams, as_of_days: list[float], est=None):
     """(p10, p50, p90) day for each as_of, from one incremental pass (``est``: the estimation
     module, ours by default)."""
-    up, fc = (update, forecast) if est is None else (est.update, est.forecast)
+    up, fc = (update, OUR_FORECAST) if est is None else (est.update, est.forecast)
     out = {}
     state = None
     todo = sorted(as_of_days)
@@ -336,6 +342,7 @@ def to_today(readings, est):
     return [est.Reading(r.t_day, r.backlash_deg, r.method, r.temperature_c) for r in readings]
 
 
+OUR_FORECAST = forecast  # --forecast mc: functools.partial(forecast, method="mc")
 ACCEL_FIT = True  # False with --accel default (the default accelerating-model settings)
 
 
@@ -475,8 +482,20 @@ def main() -> None:
         default="steady",
         help="simulator wear: run-in and a drifting rate, or also end-of-life acceleration",
     )
+    parser.add_argument(
+        "--forecast",
+        choices=("analytic", "mc"),
+        default="analytic",
+        help="ours: closed-form first-passage quantiles, or the Monte-Carlo reference",
+    )
+    parser.add_argument("--mc-seed", type=int, default=0, help="the Monte Carlo's seed")
     args = parser.parse_args()
-    global ACCEL_FIT, PROFILE
+    global ACCEL_FIT, PROFILE, OUR_FORECAST
+    if args.forecast == "mc":
+        OUR_FORECAST = functools.partial(forecast, method="mc", seed=args.mc_seed)
+        tuning.forecast = OUR_FORECAST  # fit_accel_model's crossing forecasts too
+    seed_note = f", seed {args.mc_seed}" if args.forecast == "mc" else ""
+    print(f"forecast method (ours and its tuning): {args.forecast}{seed_note}")
     ACCEL_FIT = args.accel == "fit"
     PROFILE = args.profile
     if args.reps is None:

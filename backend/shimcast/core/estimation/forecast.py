@@ -2,21 +2,27 @@
 
 From the state (b, g) ~ N(x, P) the backlash at tau days ahead follows the integrated random walk
     b(tau) = b + g tau + w(tau),  Var = P_bb + 2 tau P_bg + tau^2 P_gg + q tau^3 / 3.
-The due-date distribution (first tau with b(tau) >= limit) is estimated by a seeded, vectorised
-Monte Carlo of the exact discretisation of that process on a grid (crossing time linearly
-interpolated inside a grid cell).  The paths are a mixture of the two wear models: a share mu
-(the accelerating model's probability) starts from that model's (b, g, a) and adds max(a, 0)
-per day to the growth, the rest from the steady model's (b, g).  The fan gives the quantiles of the
-moment-matched Gaussian of that mixture.
+The due date is the first tau with b(tau) >= limit, for a mixture of the two wear models: weight
+mu (the accelerating model's probability) on that model's (b, g, a), whose growth also rises by
+max(a, 0) per day, the rest on the steady model's (b, g).  Two ways to get its quantiles:
+
+* ``method="analytic"`` (the default): the first-passage CDF in closed form per Gaussian member,
+  the acceleration integrated out by Gauss-Legendre quadrature (:func:`_passage_cdf`);
+* ``method="mc"``: the seeded, vectorised Monte Carlo of the exact discretisation of the process
+  on a grid (crossing time linearly interpolated inside a grid cell), kept as the reference.
+
+The fan gives the quantiles of the moment-matched Gaussian of that mixture.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+from scipy import special
 
 from .kalman import (
     AxisFilterState,
@@ -30,7 +36,11 @@ from .params import FilterParams
 Z90 = 1.2815515655446004  # standard normal 90% quantile
 PLAN_WITHIN_DAYS = 30.0
 DUE_WITHIN_DAYS = 7.0
-N_GRID = 80
+N_GRID = 80  # Monte Carlo time steps
+CDF_STEPS = 128  # analytic CDF: grid steps up to the grid end ...
+CDF_SUBSTEPS = 16  # ... and sub-steps inside the grid cell of each quantile
+A_NODES = 8  # Gauss-Legendre nodes on each side of a = 0 (down-crossings, accelerating member)
+ForecastMethod = Literal["analytic", "mc"]
 N_FAN = 48
 FAN_MAX_DAYS = 2 * 365.0  # the fan's reach; a backlash is never below 0, so P10 is clipped there
 
@@ -188,6 +198,206 @@ def _mixture_crossings(
     return np.sort(np.concatenate(times))
 
 
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(A_NODES)
+_SQRT_2PI = math.sqrt(2.0 * math.pi)
+_UNIT_GRID = np.arange(CDF_STEPS + 1) / CDF_STEPS
+_SUB_FRAC = np.arange(1, CDF_SUBSTEPS) / CDF_SUBSTEPS
+_TINY_VAR = 1e-200
+
+
+def _bvn_cdf(h: np.ndarray, k: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """P(X <= h, Y <= k) of standard normals with correlation rho, by Owen's T (Owen 1956):
+        Phi2 = Phi(h)/2 + Phi(k)/2 - T(h, (k - rho h)/(h r)) - T(k, (h - rho k)/(k r)) - beta,
+    r = sqrt(1 - rho^2), beta = 1/2 if h k < 0 else 0 (h or k = 0 taken as +1e-300, the limit)."""
+    rho = np.clip(rho, -1.0 + 1e-12, 1.0 - 1e-12)
+    r = np.sqrt(1.0 - rho * rho)
+    h = np.where(h == 0.0, 1e-300, h)
+    k = np.where(k == 0.0, 1e-300, k)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        th = special.owens_t(h, (k - rho * h) / (h * r))
+        tk = special.owens_t(k, (h - rho * k) / (k * r))
+    beta = np.where(h * k < 0.0, 0.5, 0.0)
+    return np.clip(0.5 * (special.ndtr(h) + special.ndtr(k)) - th - tk - beta, 0.0, 1.0)
+
+
+def _exceedance(models: list[_Model], limit: float, tau: np.ndarray) -> np.ndarray:
+    """P(b(tau) >= limit) of the mixture, exact.
+
+    Steady model: Phi((b + g tau - limit) / sd) with the marginal's sd.  Accelerating model,
+    b(tau) = b0(tau) + max(a, 0) tau^2 / 2 with b0 = b + g tau + w(tau): b0 and
+    b1 = b0 + a tau^2 / 2 are each jointly Gaussian with a, so
+        P = P(b1 >= limit, a > 0) + P(b0 >= limit) - P(b0 >= limit, a > 0),
+    two bivariate normal orthants (:func:`_bvn_cdf`), no quadrature."""
+    total = np.zeros_like(tau)
+    for m in models:
+        if m.weight <= 0.0:
+            continue
+        c, q = m.cov, m.q
+        mean0 = m.mean[0] + m.mean[1] * tau
+        var0 = c[0, 0] + tau * (2.0 * c[0, 1] + tau * (c[1, 1] + q * tau / 3.0))
+        if len(m.mean) == 2 or c[2, 2] <= 0.0:
+            alpha = max(float(m.mean[2]), 0.0) if len(m.mean) == 3 else 0.0
+            mean = mean0 + 0.5 * alpha * tau * tau
+            total += m.weight * special.ndtr((mean - limit) / np.sqrt(np.maximum(var0, _TINY_VAR)))
+            continue
+        a_sd = math.sqrt(c[2, 2])
+        cov0 = c[0, 2] + tau * c[1, 2]
+        half_t2 = 0.5 * tau * tau
+        var1 = var0 + 2.0 * half_t2 * cov0 + half_t2 * half_t2 * c[2, 2]
+        cov1 = cov0 + half_t2 * c[2, 2]
+        sd0 = np.sqrt(np.maximum(var0, _TINY_VAR))
+        sd1 = np.sqrt(np.maximum(var1, _TINY_VAR))
+        h0 = (mean0 - limit) / sd0
+        h1 = (mean0 + half_t2 * m.mean[2] - limit) / sd1
+        k = np.full_like(tau, m.mean[2] / a_sd)
+        p = _bvn_cdf(h1, k, cov1 / (sd1 * a_sd)) + special.ndtr(h0)
+        p -= _bvn_cdf(h0, k, cov0 / (sd0 * a_sd))
+        total += m.weight * np.clip(p, 0.0, 1.0)
+    return total
+
+
+def _quadrature_members(models: list[_Model]) -> np.ndarray:
+    """Rows (weight, b, g, alpha, P_bb, P_bg, P_gg), shape (7, M): the mixture as Gaussian (b, g)
+    members, each with a fixed acceleration alpha >= 0 of b (b(tau) gains alpha tau^2 / 2), for
+    the down-crossing term of :func:`_passage_cdf`.
+
+    The steady model is one member (alpha = 0).  The accelerating model's max(a, 0) is integrated
+    out: given a, (b, g) | a is Gaussian (mean + P_{bg,a} (a - a_mean) / P_aa, covariance
+    P_bg,bg - P_{bg,a} P_{a,bg} / P_aa), and a is put on A_NODES Gauss-Legendre nodes in its
+    probability u = Phi((a - a_mean) / sd_a) on each side of a = 0 (u0 = P(a <= 0)), so the kink
+    of max(a, 0) falls on a panel edge."""
+    rows = []
+    for m in models:
+        if m.weight <= 0.0:
+            continue
+        c = m.cov
+        if len(m.mean) == 2 or c[2, 2] <= 0.0:
+            alpha = max(float(m.mean[2]), 0.0) if len(m.mean) == 3 else 0.0
+            rows.append([[m.weight, m.mean[0], m.mean[1], alpha, c[0, 0], c[0, 1], c[1, 1]]])
+            continue
+        a_var = float(c[2, 2])
+        a_sd = math.sqrt(a_var)
+        u0 = float(special.ndtr(-m.mean[2] / a_sd))
+        half = 0.5 * (_GL_X + 1.0)
+        panels = [(lo, hi) for lo, hi in ((0.0, u0), (u0, 1.0)) if hi > lo]
+        u = np.concatenate([lo + (hi - lo) * half for lo, hi in panels])
+        w = m.weight * 0.5 * np.concatenate([(hi - lo) * _GL_W for lo, hi in panels])
+        a = m.mean[2] + a_sd * special.ndtri(u)
+        gain = c[:2, 2] / a_var
+        cc = c[:2, :2] - np.outer(c[:2, 2], c[:2, 2]) / a_var
+        n = len(u)
+        rows.append(
+            np.column_stack(
+                [
+                    w,
+                    m.mean[0] + gain[0] * (a - m.mean[2]),
+                    m.mean[1] + gain[1] * (a - m.mean[2]),
+                    np.clip(a, 0.0, None),
+                    np.full(n, cc[0, 0]),
+                    np.full(n, cc[0, 1]),
+                    np.full(n, cc[1, 1]),
+                ]
+            )
+        )
+    return np.concatenate([np.asarray(r, dtype=float) for r in rows]).T
+
+
+def _down_rate(mem: np.ndarray, q: float, limit: float, tau: np.ndarray) -> np.ndarray:
+    """Per member (rows of :func:`_quadrature_members`) and time (columns): the Rice rate of
+    down-crossings of the limit at tau (per day),
+
+        nu_down(tau) = f_b(tau)(limit) E[g(tau)^- | b(tau) = limit],
+        (b(tau), g(tau)) Gaussian: mean (b + g tau + alpha tau^2/2, g + alpha tau),
+        Var b = P_bb + 2 tau P_bg + tau^2 P_gg + q tau^3/3, Cov = P_bg + tau P_gg + q tau^2/2,
+        Var g = P_gg + q tau;  E[Y^-] = max(-m, 0) + s (phi(r) - r Phi(-r)), r = |m| / s."""
+    _, b, g, alpha, pbb, pbg, pgg = (v[:, None] for v in mem)
+    t = tau[None, :]
+    mean = b + t * (g + 0.5 * alpha * t)
+    var = np.maximum(pbb + t * (2.0 * pbg + t * (pgg + q * t / 3.0)), _TINY_VAR)
+    sd = np.sqrt(var)
+    z = np.clip((mean - limit) / sd, -40.0, 40.0)
+    density = np.exp(-0.5 * z * z) / (_SQRT_2PI * sd)
+    cov_bg = pbg + t * (pgg + 0.5 * q * t)
+    g_mean = g + alpha * t - cov_bg / sd * z  # E[g(tau) | b(tau) = limit]
+    g_sd = np.sqrt(np.maximum(pgg + q * t - cov_bg * cov_bg / var, _TINY_VAR))
+    r = np.clip(np.abs(g_mean) / g_sd, 0.0, 40.0)
+    neg = np.maximum(-g_mean, 0.0) + g_sd * (
+        np.exp(-0.5 * r * r) / _SQRT_2PI - r * special.ndtr(-r)
+    )
+    return density * neg
+
+
+def _passage_cdf(models: list[_Model], limit: float, tau: np.ndarray):
+    """F(tau) = P(first passage <= tau) of the mixture on a grid ``tau`` from 0, and the
+    cumulative down-crossing term (weighted, per grid point).
+
+    Rice's formula: P(passage <= tau) <= P(b(0) >= limit) + E[up-crossings in (0, tau)], exact
+    when no path crosses up twice (always with q = 0: the paths are lines or parabolas).  Up-
+    and down-crossings of a continuous path alternate, so that bound equals
+        P(b(tau) >= limit) + E[down-crossings in (0, tau)] = exceedance + int_0^tau nu_down,
+    the exceedance in closed form (:func:`_exceedance`) plus a term that is ~0 while growth is
+    surely positive (:func:`_down_rate`, integrated by the trapezoid rule on ``tau``).  Made
+    monotone by a running max and clipped at 1."""
+    mem = _quadrature_members(models)
+    down = _down_rate(mem, models[0].q, limit, tau)
+    cum = np.zeros_like(down)
+    np.cumsum(0.5 * (down[:, 1:] + down[:, :-1]) * np.diff(tau), axis=1, out=cum[:, 1:])
+    extra = mem[0] @ cum
+    cdf = np.maximum.accumulate(_exceedance(models, limit, tau) + extra)
+    return np.minimum(cdf, 1.0), extra
+
+
+def _analytic_quantiles(
+    models: list[_Model], limit: float, t_end: float, probs: tuple[float, ...]
+) -> list[float]:
+    """First-passage quantiles (days from as_of; inf when F(t_end) < p) from
+    :func:`_passage_cdf` on CDF_STEPS steps to ``t_end``, each refined on CDF_SUBSTEPS sub-steps
+    of its grid cell (exceedance exact there, the down-crossing term interpolated), then linear
+    inside the sub-step: resolution t_end / (CDF_STEPS * CDF_SUBSTEPS)."""
+    tau = _UNIT_GRID * t_end
+    cdf, extra = _passage_cdf(models, limit, tau)
+    out: list[float] = [math.inf] * len(probs)
+    cells = []
+    for k, p in enumerate(probs):
+        if cdf[-1] < p:
+            continue
+        i = int(np.argmax(cdf >= p))
+        if i == 0:
+            out[k] = 0.0
+        else:
+            cells.append((k, p, i))
+    if not cells:
+        return out
+    idx = np.array([i for _, _, i in cells])
+    sub = tau[idx - 1][:, None] + _SUB_FRAC[None, :] * (tau[idx] - tau[idx - 1])[:, None]
+    inner = _exceedance(models, limit, sub.ravel()).reshape(sub.shape)
+    inner += extra[idx - 1][:, None] + _SUB_FRAC[None, :] * (extra[idx] - extra[idx - 1])[:, None]
+    for row, (k, p, i) in enumerate(cells):
+        t = np.concatenate([[tau[i - 1]], sub[row], [tau[i]]])
+        c = np.maximum.accumulate(np.concatenate([[cdf[i - 1]], inner[row], [cdf[i]]]))
+        j = int(np.argmax(c >= p))
+        out[k] = float(t[j - 1] + (p - c[j - 1]) / (c[j] - c[j - 1]) * (t[j] - t[j - 1]))
+    return out
+
+
+def _crossing_quantiles(
+    models: list[_Model],
+    limit: float,
+    t_end: float,
+    probs: tuple[float, ...],
+    method: ForecastMethod,
+    n_paths: int,
+    seed: int,
+) -> list[float]:
+    """First-passage quantiles (days from as_of, inf if not reached by ``t_end``)."""
+    if method == "analytic":
+        return _analytic_quantiles(models, limit, t_end, probs)
+    if method != "mc":
+        raise ValueError(f"method must be 'analytic' or 'mc', not {method!r}")
+    times = _mixture_crossings(models, limit, t_end, n_paths, seed)
+    return [float(times[min(int(p * n_paths), n_paths - 1)]) for p in probs]
+
+
 BAND_LEAD_EDGES_DAYS = (20.0, 60.0)
 """Edges of the P50-lead buckets (P50 - as_of, days) that FilterParams.band_scale_by_lead
 calibrates separately: near the geometric means of the 10/30/90-day crossing horizons."""
@@ -207,6 +417,42 @@ def _scaled_band(p10: float, p50: float, p90: float, scales: tuple[float, ...]):
     return p50 - s * (p50 - p10), p50 + s * (p90 - p50)
 
 
+def _mixture_models(
+    state: AxisFilterState, params: FilterParams, dt: float
+) -> tuple[list[_Model], np.ndarray, np.ndarray]:
+    """The forecast's mixture predicted ``dt`` days on: the steady model's (b, g) with weight
+    1 - mu and, when it runs, the accelerating model's (b, g, a) with weight mu; and the steady
+    filter's predicted x, P."""
+    x, P = _predicted(state.x, state.P, dt, params)
+    q = params.q_deg2_per_day3
+    mu = float(state.accel_probability) if state.accel_x is not None else 0.0
+    models = [_Model(x[:2, 0].copy(), P[:2, :2].copy(), q, 1.0 - mu)]
+    if state.accel_x is not None:
+        F = accel_transition(dt)
+        ax = F @ state.accel_x
+        aP = F @ state.accel_P @ F.T + accel_process_noise(dt, params)
+        idx = [0, 1, 3]
+        models.append(_Model(ax[idx, 0].copy(), aP[np.ix_(idx, idx)].copy(), q, mu))
+    return models, x, P
+
+
+def _grid_end(models: list[_Model], limit: float, horizon_days: float) -> float:
+    """Where the first-passage grid ends: 1.25x the first time the mixture's (moment-matched)
+    marginal is above the limit with 99.5 %, at most the horizon."""
+    tau = _end_grid(float(horizon_days))
+    mean, sd = _mixture_marginal(models, tau)
+    above = (mean - 2.5758 * sd) >= limit
+    return float(min(horizon_days, 1.25 * tau[np.argmax(above)])) if above.any() else horizon_days
+
+
+@functools.lru_cache(maxsize=16)
+def _end_grid(horizon_days: float) -> np.ndarray:
+    """Where the grid end is looked for: 200 geometric steps from 1 day to the horizon."""
+    grid = np.geomspace(1.0, horizon_days, 200)
+    grid.flags.writeable = False
+    return grid
+
+
 def forecast(
     state: AxisFilterState | None,
     params: FilterParams,
@@ -215,6 +461,7 @@ def forecast(
     horizon_days: float = 5 * 365,
     n_paths: int = 4000,
     seed: int = 0,
+    method: ForecastMethod = "analytic",
 ) -> Forecast | None:
     """Due-date quantiles (P10/P50/P90, as days) and a fan; None only if there is no state.
 
@@ -227,33 +474,26 @@ def forecast(
     P90 alone beyond the horizon is reported as None with P10/P50 set.
     P10 and P90 are then moved towards P50 by ``params.band_scale_by_lead`` (1 unless
     calibrated on the fleet's crossings by ``fit_accel_model``; :func:`_scaled_band`).
+    ``method``: "analytic" (closed-form first-passage CDF, :func:`_analytic_quantiles`) or "mc"
+    (the Monte Carlo reference with ``n_paths`` paths and ``seed``; both unused otherwise).
     """
     if state is None:
         return None
-    dt = max(as_of_day - state.t_day, 0.0)
-    x, P = _predicted(state.x, state.P, dt, params)
+    models, x, P = _mixture_models(state, params, max(as_of_day - state.t_day, 0.0))
     b, g = float(x[0, 0]), float(x[1, 0])
-    P2 = P[:2, :2].copy()
-    b_sd = math.sqrt(max(P2[0, 0], 0.0))
-    g_sd = math.sqrt(max(P2[1, 1], 0.0))
-    q = params.q_deg2_per_day3
+    b_sd = math.sqrt(max(P[0, 0], 0.0))
+    g_sd = math.sqrt(max(P[1, 1], 0.0))
     k_prior_var = params.thermal_prior_sigma_deg_per_k**2
     thermal = float(x[2, 0]) if P[2, 2] <= 0.25 * k_prior_var else None
-    mu = float(state.accel_probability) if state.accel_x is not None else 0.0
-    models = [_Model(np.array([b, g]), P2, q, 1.0 - mu)]
     accel = None
-    if state.accel_x is not None:
-        F = accel_transition(dt)
-        ax = F @ state.accel_x
-        aP = F @ state.accel_P @ F.T + accel_process_noise(dt, params)
-        idx = [0, 1, 3]
-        accel = float(ax[3, 0])
-        models.append(_Model(ax[idx, 0].copy(), aP[np.ix_(idx, idx)].copy(), q, mu))
+    p_accel = 0.0
+    if len(models) == 2:
         # P(wear accelerates) = mu * P(a > 0 | accelerating model); the steady model has a = 0.
-        a_sd = math.sqrt(max(float(aP[3, 3]), 0.0))
-        p_accel = mu * (0.5 * math.erfc(-accel / (a_sd * math.sqrt(2.0))) if a_sd > 0 else 0.0)
-    else:
-        p_accel = 0.0
+        accel = float(models[1].mean[2])
+        a_sd = math.sqrt(max(float(models[1].cov[2, 2]), 0.0))
+        p_accel = models[1].weight * (
+            0.5 * math.erfc(-accel / (a_sd * math.sqrt(2.0))) if a_sd > 0 else 0.0
+        )
 
     def make(p10, p50, p90, reason, fan_end) -> Forecast:
         tau = np.linspace(0.0, min(max(fan_end - as_of_day, 1.0), FAN_MAX_DAYS), N_FAN)
@@ -274,10 +514,10 @@ def forecast(
             accel_probability=p_accel,
             accel_deg_per_day2=accel,
             n_suspects=len(state.suspect_t_day),
-            fan_t_day=[float(v) for v in as_of_day + tau],
-            fan_p10_deg=[float(v) for v in np.clip(mean - Z90 * sd, 0.0, None)],
-            fan_p50_deg=[float(v) for v in mean],
-            fan_p90_deg=[float(v) for v in mean + Z90 * sd],
+            fan_t_day=(as_of_day + tau).tolist(),
+            fan_p10_deg=np.clip(mean - Z90 * sd, 0.0, None).tolist(),
+            fan_p50_deg=mean.tolist(),
+            fan_p90_deg=(mean + Z90 * sd).tolist(),
         )
 
     default_fan_end = as_of_day + min(horizon_days, 365.0)
@@ -288,18 +528,15 @@ def forecast(
         # Estimated above the limit: due now (P50), but the estimate is uncertain, so P90 comes
         # from the same first-passage paths: those that start below the limit cross later.
         t_end = min(horizon_days, 365.0)
-        times = _mixture_crossings(models, limit_deg, t_end, n_paths, seed)
-        p90 = _scaled_band(0.0, 0.0, times[min(int(0.9 * n_paths), n_paths - 1)], scales)[1]
+        (p90,) = _crossing_quantiles(models, limit_deg, t_end, (0.9,), method, n_paths, seed)
+        p90 = _scaled_band(0.0, 0.0, p90, scales)[1]
         p90_day = as_of_day + float(p90) if math.isfinite(p90) else None
         return make(as_of_day, as_of_day, p90_day, None, as_of_day + 90.0)
 
-    # Grid end: where the mixture's marginal is above the limit with 99.5% (or the horizon).
-    tau = np.geomspace(1.0, horizon_days, 200)
-    mean, sd = _mixture_marginal(models, tau)
-    above = (mean - 2.5758 * sd) >= limit_deg
-    t_end = float(min(horizon_days, 1.25 * tau[np.argmax(above)])) if above.any() else horizon_days
-    times = _mixture_crossings(models, limit_deg, t_end, n_paths, seed)
-    p10, p50, p90 = (times[min(int(p * n_paths), n_paths - 1)] for p in (0.1, 0.5, 0.9))
+    t_end = _grid_end(models, limit_deg, horizon_days)
+    p10, p50, p90 = _crossing_quantiles(
+        models, limit_deg, t_end, (0.1, 0.5, 0.9), method, n_paths, seed
+    )
     if math.isfinite(p50):
         p10, p90 = _scaled_band(p10, p50, p90, scales)
     if not math.isfinite(p50) or p50 > horizon_days:

@@ -10,7 +10,7 @@ from unittest.mock import patch
 import numpy as np
 import pytest
 
-from shimcast.core.estimation import DEFAULT_PARAMS, AxisFilterState, Reading, forecast, update
+from shimcast.core.estimation import DEFAULT_PARAMS, AxisFilterState, forecast
 from shimcast.core.estimation.forecast import (
     CDF_STEPS,
     CDF_SUBSTEPS,
@@ -21,6 +21,7 @@ from shimcast.core.estimation.forecast import (
     _mixture_models,
     _Model,
 )
+from shimcast.sim.forecast_states import forecast_cases
 
 forecast_module = importlib.import_module("shimcast.core.estimation.forecast")
 
@@ -31,13 +32,10 @@ RESOLUTION = 1.0 / (CDF_STEPS * CDF_SUBSTEPS)
 NO_NOISE = DEFAULT_PARAMS.with_updates(q_deg2_per_day3=0.0, accel_enter_probability=0.0)
 
 
-def state_of(b, g, var_b=1e-20, var_g=1e-24, cov_bg=0.0, t_day=100.0, accel=None):
-    """A hand-made filter state at ``t_day`` (ten used readings); ``accel``: (x4, P4, mu)."""
-    P = np.array([[var_b, cov_bg, 0.0], [cov_bg, var_g, 0.0], [0.0, 0.0, 1e-12]])
-    s = AxisFilterState(np.array([[b], [g], [0.0]]), P, t_day, n_readings=10, n_used=10)
-    if accel is not None:
-        s.accel_x, s.accel_P, s.accel_probability = accel
-    return s
+def state_of(b, g, var_b=1e-20, var_g=1e-24, t_day=100.0):
+    """A hand-made steady filter state at ``t_day`` (ten used readings)."""
+    P = np.diag([var_b, var_g, 1e-12])
+    return AxisFilterState(np.array([[b], [g], [0.0]]), P, t_day, n_readings=10, n_used=10)
 
 
 def test_certain_line_crosses_at_limit_minus_level_over_growth():
@@ -97,41 +95,7 @@ def test_unknown_method_is_refused():
         forecast(state_of(0.002, 1e-5), NO_NOISE, LIMIT, 100.0, method="exact")
 
 
-def filtered_state(n, dt, b0, g, sigma, seed, params, method="dial_indicator"):
-    rng = np.random.default_rng(seed)
-    state = None
-    for i in range(n):
-        t = i * dt
-        z = b0 + g * t + sigma * rng.standard_normal()
-        state = update(state, Reading(t, max(z, 0.0), method), params).state
-    return state, (n - 1) * dt
-
-
-STEADY = DEFAULT_PARAMS.with_updates(accel_enter_probability=0.0)
-FITTED_ACCEL = DEFAULT_PARAMS.with_updates(
-    accel_enter_probability=0.1, accel_leave_probability=0.05, accel_prior_sigma_deg_per_day2=3e-7
-)
-
-
-def realistic_cases():
-    """(label, state, params, limit, as_of): the kinds of axis the service forecasts."""
-    cases = []
-    for name, params in (("steady", STEADY), ("mixture", DEFAULT_PARAMS), ("fitted", FITTED_ACCEL)):
-        mid, t = filtered_state(30, 12.0, 0.001, 6e-6, 2e-4, 1, params)
-        cases.append((f"{name}, mid-life", mid, params, LIMIT, t))
-        near, t = filtered_state(40, 10.0, 0.0015, 9e-6, 2e-4, 2, params)
-        cases.append((f"{name}, near the limit", near, params, LIMIT, t))
-        cases.append((f"{name}, just above", near, params, near.backlash_deg - 1e-4, t))
-        far, t = filtered_state(25, 14.0, 0.0008, 2e-6, 3e-4, 3, params, "reversal_probe")
-        cases.append((f"{name}, far from it", far, params, LIMIT, t))
-        new, t = filtered_state(3, 15.0, 0.001, 1e-5, 2e-4, 4, params)
-        cases.append((f"{name}, new axis", new, params, LIMIT, t))
-        late, t = filtered_state(30, 12.0, 0.001, 6e-6, 2e-4, 1, params)
-        cases.append((f"{name}, forecast 60 days on", late, params, LIMIT, t + 60.0))
-    return cases
-
-
-@pytest.mark.parametrize("case", realistic_cases(), ids=lambda c: c[0])
+@pytest.mark.parametrize("case", forecast_cases(), ids=lambda c: c[0])
 def test_agrees_with_the_monte_carlo_reference(case):
     # Compared where a quantile is well defined, in probability: the reference's first-passage
     # times (20,000 paths on 200 steps; sampling sd of the CDF <= 0.0035) put p +- 0.012 of
@@ -155,7 +119,7 @@ def test_agrees_with_the_monte_carlo_reference(case):
             assert np.mean(times <= t_end) < p + 0.012
 
 
-@pytest.mark.parametrize("case", realistic_cases(), ids=lambda c: c[0])
+@pytest.mark.parametrize("case", forecast_cases(), ids=lambda c: c[0])
 def test_quantiles_are_ordered_and_finite(case):
     _, state, params, limit, as_of = case
     f = forecast(state, params, limit, as_of)
@@ -181,3 +145,18 @@ def test_above_the_limit_is_due_now_with_p90_from_the_paths_below():
     # Above but shrinking with a tenth of the paths below: no crossing of those within a year.
     f = forecast(state_of(b0, -g, var_b=sd * sd), NO_NOISE, b0 - 1.0 * sd, 100.0)
     assert f.due_p50_day == 100.0 and f.due_p90_day is None
+
+
+def test_down_crossings_count_where_growth_may_turn_negative():
+    # Growth 1e-6 +- 1e-6 deg/day with q = 1e-14: paths cross up and fall back below, so the
+    # exceedance P(b(tau) >= L) falls behind the first-passage CDF as tau grows; Rice's bound
+    # adds the expected down-crossings and meets the reference (20,000 paths on 200 steps).
+    model = _Model(np.array([0.004, 1e-6]), np.diag([1e-8, 1e-12]), 1e-14, 1.0)
+    with patch.object(forecast_module, "N_GRID", 200):
+        times = _mixture_crossings([model], LIMIT, 5 * 365.0, 20000, seed=11)
+    # p: the exceedance alone there is short by more than (0.487 at P50, 0.554 at P60)
+    for p, short_by in ((0.5, 0.01), (0.6, 0.04)):
+        (lead,) = _analytic_quantiles([model], LIMIT, 5 * 365.0, (p,))
+        assert np.mean(times <= lead) == pytest.approx(p, abs=0.012)
+        exceedance = forecast_module._exceedance([model], LIMIT, np.array([lead]))[0]
+        assert exceedance < p - short_by

@@ -10,8 +10,9 @@ the summary for the next stage; only ``fit_fleet_params`` commits (the new noise
 from collections.abc import Sequence
 from datetime import datetime
 
-from sqlalchemy import select
+from sqlalchemy import inspect, select, update
 from sqlalchemy.orm import Session
+from sqlalchemy.orm.attributes import set_committed_value
 
 from shimcast.core import estimation
 from shimcast.database import utcnow
@@ -196,14 +197,29 @@ def ingest_readings_many(
     rows = estimate_rows(session, [axis for axis, _ in batches])
     params = current_params(session)
     out = []
+    updates: list[dict] = []
     for axis, stored in batches:
         estimate = rows[axis.id]
         if not stored:
             out.append((summary_of(estimate), []))
             continue
         with metrics.FILTER_UPDATE_SECONDS.time():
-            out.append(_ingest_readings(session, axis, stored, estimate, params))
+            out.append(_ingest_readings(session, axis, stored, estimate, params, updates))
+    _update_rows(session, rows, updates)
     return out
+
+
+def _update_rows(session: Session, rows: dict[int, AxisEstimate], updates: list[dict]) -> None:
+    """Write the new columns of stored estimate rows in one executemany UPDATE by primary key
+    (instead of the unit of work's per-object bookkeeping), and put the same values on the
+    loaded rows as their committed state, so the session holds what the database now holds."""
+    if not updates:
+        return
+    session.execute(update(AxisEstimate), updates)
+    for values in updates:
+        row = rows[values["axis_id"]]
+        for name, value in values.items():
+            set_committed_value(row, name, value)
 
 
 def _ingest_readings(
@@ -212,7 +228,10 @@ def _ingest_readings(
     rows: Sequence[BacklashMeasurement],
     estimate: AxisEstimate,
     fleet_params: estimation.FilterParams,
+    updates: list[dict] | None = None,
 ) -> tuple[EstimateSummary, list[str]]:
+    """One axis's filter steps; with ``updates``, a stored row without pending changes gets its
+    new columns appended there (the caller writes them in bulk) instead of set on the row."""
     state = stored_state(estimate)
     readings = [to_reading(r) for r in rows]
     if state is not None and min(r.t_day for r in readings) < state.t_day:
@@ -221,9 +240,16 @@ def _ingest_readings(
     params = axis_params(session, axis, fleet_params) if state is None else fleet_params
     state, verdicts = estimation.reading_verdicts(readings, params, state)
     newest = max(r.measured_at for r in rows)
-    if estimate.last_measured_at is None or newest > estimate.last_measured_at:
-        estimate.last_measured_at = newest
-    return _write_summary(estimate, axis, state, params), verdicts
+    last = estimate.last_measured_at
+    if last is None or newest > last:
+        last = newest
+    row_state = inspect(estimate)
+    if updates is None or not row_state.persistent or row_state.modified:
+        estimate.last_measured_at = last
+        return _write_summary(estimate, axis, state, params), verdicts
+    values, summary = estimate_values(axis, state, params, utcnow(), last)
+    updates.append({"axis_id": axis.id, **values, "last_measured_at": last, "updated_at": utcnow()})
+    return summary, verdicts
 
 
 def ingest_adjustment(session: Session, axis: Axis, row: ShimAdjustment) -> EstimateSummary:

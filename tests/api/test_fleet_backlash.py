@@ -1,5 +1,6 @@
-"""POST /api/v1/backlash: readings of many axes in one batch give the estimates, verdicts and
-alerts that posting them one reading per request gives; a bad row stores nothing."""
+"""POST /api/v1/backlash: readings of many axes in one batch give the estimates, verdicts,
+alerts and alert events (outbox rows, silences) that posting them one reading per request gives;
+a bad row stores nothing."""
 
 from datetime import UTC, datetime, timedelta
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 from sqlalchemy import func, select
 
-from shimcast.alerts.models import OPEN_STATUSES, Alert
+from shimcast.alerts.models import OPEN_STATUSES, Alert, AlertEvent, WebhookDelivery
 from shimcast.estimates import service as estimates_service
 from shimcast.estimates.models import AxisEstimate
 from shimcast.estimates.summary import SUMMARY_FIELDS
@@ -77,6 +78,41 @@ def _state(session, serial: str, name: str) -> dict:
     return {"state": row.filter_state, "summary": summary, "alerts": alerts}
 
 
+def _last_event_id(session) -> int:
+    session.expire_all()
+    return session.scalar(select(func.max(AlertEvent.id))) or 0
+
+
+def _events(session, serial: str, name: str, after: int, until: int) -> list[tuple]:
+    """The axis's alert events with ids in (after, until], oldest first, as what they say (no
+    ids or times): type, rule, severity, status, summary, silenced, and their deliveries."""
+    axis = get_axis(session, serial, name)
+    rows = session.scalars(
+        select(AlertEvent)
+        .join(Alert, Alert.id == AlertEvent.alert_id)
+        .where(Alert.axis_id == axis.id, AlertEvent.id > after, AlertEvent.id <= until)
+        .order_by(AlertEvent.id)
+    )
+    out = []
+    for event in rows:
+        alert = event.payload["alert"]
+        deliveries = session.scalars(
+            select(WebhookDelivery.status).where(WebhookDelivery.event_id == event.id)
+        ).all()
+        out.append(
+            (
+                event.type,
+                alert["rule"],
+                alert["severity"],
+                alert["status"],
+                alert["summary"].replace(serial, "*"),
+                alert["silenced"],
+                sorted(deliveries),
+            )
+        )
+    return out
+
+
 def test_batch_ingest_gives_the_one_by_one_estimate(client, auth, session, monkeypatch):
     frozen = datetime.now(UTC).replace(microsecond=0)
     # One clock for every summary, so the forecasts (as of "now") are comparable exactly.
@@ -84,10 +120,27 @@ def test_batch_ingest_gives_the_one_by_one_estimate(client, auth, session, monke
     one = _make_fleet(client, auth["admin"], "ONE")
     batch = _make_fleet(client, auth["admin"], "BAT")
     history = _history(frozen - timedelta(days=7 * N_WEEKS + 3))
+    # Alert events get outbox rows; the fast-wearing head's A axis is silenced in both fleets,
+    # so a batch holds silenced and unsilenced events side by side.
+    hook = client.post(
+        "/api/v1/webhooks", json={"url": "https://hooks.example.com/a"}, headers=auth["admin"]
+    )
+    assert hook.status_code == 201, hook.text
+    expires = (datetime.now(UTC) + timedelta(days=2)).isoformat()
+    for serial in (one[2], batch[2]):
+        quiet = client.post(
+            "/api/v1/silences",
+            json={"serial": serial, "axis": "A", "expires_at": expires, "reason": "test"},
+            headers=auth["maintain"],
+        )
+        assert quiet.status_code == 201, quiet.text
 
     # One reading per request, axis after axis, week after week (the campaign's old way).
     one_flags: dict[tuple[int, str], dict[int, str]] = {}
+    one_marks = []
     for week in range(N_WEEKS):
+        if week == 10:
+            one_marks.append(_last_event_id(session))
         for (k, name), rows in history.items():
             response = client.post(
                 f"/api/v1/heads/{one[k]}/axes/{name}/backlash",
@@ -105,8 +158,12 @@ def test_batch_ingest_gives_the_one_by_one_estimate(client, auth, session, monke
     # one batch, then one batch per remaining week with every axis in it (a campaign).
     batches = [[(k, name, w) for (k, name) in history for w in range(10)]]
     batches += [[(k, name, w) for (k, name) in history] for w in range(10, N_WEEKS)]
+    one_marks.append(_last_event_id(session))
     batch_flags: dict[tuple[int, str], dict[int, str]] = {}
+    batch_marks = []
     for triples in batches:
+        if len(batch_marks) == 0 and triples is batches[1]:
+            batch_marks.append(_last_event_id(session))
         rows = [{**history[k, name][w], "serial": batch[k], "axis": name} for k, name, w in triples]
         response = client.post(
             "/api/v1/backlash", json={"measurements": rows}, headers=auth["ingest"]
@@ -129,13 +186,20 @@ def test_batch_ingest_gives_the_one_by_one_estimate(client, auth, session, monke
         }
     assert any(one_flags.values()), "the history should hold a reading the filter doubts"
 
-    alerts = []
+    batch_marks.append(_last_event_id(session))
+    alerts, events = [], []
     for k in range(N_HEADS):
         for name in "AC":
             state = _state(session, one[k], name)
             assert state == _state(session, batch[k], name), (k, name)
             alerts += state["alerts"]
+            # The campaign weeks' events, as one-by-one posting wrote them.
+            written = _events(session, one[k], name, *one_marks)
+            assert written == _events(session, batch[k], name, *batch_marks), (k, name)
+            events += written
     assert alerts, "the fast-wearing head should have an open alert"
+    assert {e[5] for e in events} == {True, False}, "silenced and unsilenced events"
+    assert {s for e in events for s in e[6]} == {"pending", "silenced"}
 
     # Posting a batch again stores nothing twice and changes nothing.
     before = _state(session, batch[0], "A")

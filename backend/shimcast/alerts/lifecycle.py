@@ -15,7 +15,7 @@ from sqlalchemy.orm import Session
 
 from shimcast.alerts import rules
 from shimcast.alerts.models import OPEN_STATUSES, Alert
-from shimcast.alerts.outbox import emit, settings_of
+from shimcast.alerts.outbox import batched_events, batching, emit, settings_of
 from shimcast.config import Settings
 from shimcast.core import estimation
 from shimcast.core.units import SECONDS_PER_DAY
@@ -110,10 +110,18 @@ def judge_many(
     now = now or utcnow()
     settings = settings_of(session)
     open_of = _open_alerts_of(session, [axis.id for axis, _, _ in judged])
-    for axis, summary, evidence in judged:
-        _judge_axis(
-            session, axis, summary, evidence, open_of.get(axis.id, {}), settings, with_friction, now
-        )
+    with batched_events(session):  # the events of every axis written together at the end
+        for axis, summary, evidence in judged:
+            _judge_axis(
+                session,
+                axis,
+                summary,
+                evidence,
+                open_of.get(axis.id, {}),
+                settings,
+                with_friction,
+                now,
+            )
 
 
 def _judge_axis(
@@ -190,7 +198,8 @@ def _fire(session: Session, axis: Axis, rule: str, finding: rules.Finding, now: 
         updated_at=now,
     )
     session.add(alert)
-    session.flush()
+    if not batching(session):
+        session.flush()  # its id, for the event (a batch flushes once for all)
     emit(session, axis, alert, "alert.firing", now)
 
 
@@ -241,7 +250,8 @@ def _apply_family(
     alert.updated_at = now
     if escalated:
         alert.status = "firing"
-        session.flush()
+        if not batching(session):
+            session.flush()
         emit(session, axis, alert, "alert.firing", now)
 
 

@@ -8,6 +8,8 @@ its transaction and every replica's listener publishes them (``alerts/fanout.py`
 """
 
 import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import datetime
 
 from sqlalchemy import event, func, select, update
@@ -31,6 +33,7 @@ from shimcast.web import dashboard_url
 
 HUB_KEY = "alerts_hub"
 PENDING_KEY = "alerts_pending"
+BATCH_KEY = "alerts_event_batch"
 
 
 def hub_of(session: Session) -> AlertHub | None:
@@ -48,15 +51,16 @@ def _subscribed(subscription: WebhookSubscription, severity: str, site: str | No
     return subscription.site is None or subscription.site == site
 
 
-def covering_silence(session: Session, axis: Axis, now: datetime) -> int | None:
-    """The id of an unexpired, unended silence of the axis (or its whole head), or None; the
-    oldest when several cover it."""
-    return session.scalar(
-        select(AlertSilence.id)
-        .where(silence_covers(axis.head_id, axis.name, now))
-        .order_by(AlertSilence.id)
-        .limit(1)
+def covering_silences(session: Session, axes: list[Axis], now: datetime) -> dict[int, int]:
+    """Axis id → the id of an unexpired, unended silence of the axis (or its whole head), the
+    oldest when several cover it; axes no silence covers are left out. One query."""
+    rows = session.execute(
+        select(Axis.id, func.min(AlertSilence.id))
+        .join(AlertSilence, silence_covers(Axis.head_id, Axis.name, now))
+        .where(Axis.id.in_(sorted({axis.id for axis in axes})))
+        .group_by(Axis.id)
     )
+    return dict(rows.all())
 
 
 def silence_queued(session: Session, silence: AlertSilence, now: datetime) -> int:
@@ -119,39 +123,83 @@ def emit(session: Session, axis: Axis, alert: Alert, event_type: str, now: datet
 
     Under a silence the event is written and published (pages and streams show it) and every
     matching subscription gets its delivery row as ``silenced`` (naming the silence), so the
-    delivery log says what was not sent and why; no worker is woken for them."""
-    head = axis.head
+    delivery log says what was not sent and why; no worker is woken for them.
+
+    Inside ``batched_events`` the event is written when the batch closes, with the others."""
+    batch = session.info.get(BATCH_KEY)
+    if batch is not None:
+        batch.append((axis, alert, event_type, now))
+        return
+    _write_events(session, [(axis, alert, event_type, now)])
+
+
+def batching(session: Session) -> bool:
+    """Inside ``batched_events``: a new alert needs no flush for its id before ``emit``."""
+    return BATCH_KEY in session.info
+
+
+@contextmanager
+def batched_events(session: Session) -> Iterator[None]:
+    """Collect the ``emit`` calls of a judgement pass and write their events together when it
+    ends: one flush for the alerts, one query each for the covering silences and the
+    subscriptions, one flush for the events; in the order emitted, as ``emit`` would have."""
+    if batching(session):  # nested: the outer batch writes them
+        yield
+        return
+    pending: list[tuple[Axis, Alert, str, datetime]] = []
+    session.info[BATCH_KEY] = pending
+    try:
+        yield
+    finally:
+        session.info.pop(BATCH_KEY, None)
+    _write_events(session, pending)
+
+
+def _write_events(session: Session, emitted: list[tuple[Axis, Alert, str, datetime]]) -> None:
+    if not emitted:
+        return
+    session.flush()  # new alerts get their ids, changed ones their state, before the payloads
     base_url = settings_of(session).public_base_url
-    silence_id = covering_silence(session, axis, now)
-    message = {
-        "type": event_type,
-        "alert": alert_json(alert, head.serial, axis.name, head.site, silence_id),
-        "links": {"dashboard": dashboard_url(base_url, head.serial, axis.name)},
-    }
-    row = AlertEvent(
-        uid=uuid.uuid4().hex, alert_id=alert.id, type=event_type, payload=message, created_at=now
-    )
-    session.add(row)
-    session.flush()
-    quiet = silence_id is not None
-    deliveries = [
-        WebhookDelivery(
-            event_id=row.id,
-            subscription_id=subscription.id,
-            webhook_id=f"msg_{row.uid}_{subscription.id}",
-            status="silenced" if quiet else "pending",
-            attempts=0,
-            next_attempt_at=None if quiet else now,
-            created_at=now,
-            silence_id=silence_id,
-            silenced_at=now if quiet else None,
+    silences: dict[datetime, dict[int, int]] = {}
+    for now in {now for *_, now in emitted}:
+        silences[now] = covering_silences(session, [axis for axis, *_ in emitted], now)
+    subscriptions = list(session.scalars(select(WebhookSubscription)))
+    rows = []
+    for axis, alert, event_type, now in emitted:
+        head = axis.head
+        silence_id = silences[now].get(axis.id)
+        message = {
+            "type": event_type,
+            "alert": alert_json(alert, head.serial, axis.name, head.site, silence_id),
+            "links": {"dashboard": dashboard_url(base_url, head.serial, axis.name)},
+        }
+        uid = uuid.uuid4().hex
+        rows.append(
+            AlertEvent(uid=uid, alert_id=alert.id, type=event_type, payload=message, created_at=now)
         )
-        for subscription in session.scalars(select(WebhookSubscription))
-        if _subscribed(subscription, alert.severity, head.site)
-    ]
-    session.add_all(deliveries)
-    wake = bool(deliveries) and not quiet
-    session.info.setdefault(PENDING_KEY, []).append((row.id, message, wake))
+    session.add_all(rows)
+    session.flush()
+    pending = session.info.setdefault(PENDING_KEY, [])
+    for row, (axis, alert, _, now) in zip(rows, emitted, strict=True):
+        silence_id = silences[now].get(axis.id)
+        quiet = silence_id is not None
+        deliveries = [
+            WebhookDelivery(
+                event_id=row.id,
+                subscription_id=subscription.id,
+                webhook_id=f"msg_{row.uid}_{subscription.id}",
+                status="silenced" if quiet else "pending",
+                attempts=0,
+                next_attempt_at=None if quiet else now,
+                created_at=now,
+                silence_id=silence_id,
+                silenced_at=now if quiet else None,
+            )
+            for subscription in subscriptions
+            if _subscribed(subscription, alert.severity, axis.head.site)
+        ]
+        session.add_all(deliveries)
+        pending.append((row.id, row.payload, bool(deliveries) and not quiet))
 
 
 @event.listens_for(Session, "before_commit")

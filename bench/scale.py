@@ -59,6 +59,7 @@ from functools import partial
 from pathlib import Path
 
 import httpx
+import orjson
 import psycopg
 from psycopg import sql
 from sqlalchemy import func, select
@@ -291,6 +292,22 @@ def seeded_copy(
                 )
 
 
+def postgres_cpu_s(dbname: str) -> dict[int, float]:
+    """CPU seconds so far of each PostgreSQL backend connected to ``dbname`` (by pid)."""
+    with psycopg.connect(PG_ADMIN_DSN, autocommit=True) as admin:
+        pids = [
+            row[0]
+            for row in admin.execute(
+                "SELECT pid FROM pg_stat_activity WHERE datname = %s", (dbname,)
+            )
+        ]
+    out = {}
+    for pid in pids:
+        with contextlib.suppress(OSError):
+            out[pid] = cpu_s(pid)
+    return out
+
+
 def fleet_serials(url: str) -> list[str]:
     engine = make_engine(url)
     with engine.connect() as connection:
@@ -366,8 +383,11 @@ def campaign(base_urls, serials, key, clients, batch, when):
     """One reading per axis, in batches of ``batch`` readings (``POST /api/v1/backlash``),
     posted by ``clients`` threads spread over the replicas."""
     rows = campaign_rows(serials, when)
-    batches = [rows[i : i + batch] for i in range(0, len(rows), batch)]
-    headers = {"Authorization": f"Bearer {key}"}
+    # The bodies are made before the clock starts: the clients' own work is sending them.
+    batches = [
+        orjson.dumps({"measurements": rows[i : i + batch]}) for i in range(0, len(rows), batch)
+    ]
+    headers = {"Authorization": f"Bearer {key}", "Content-Type": "application/json"}
     local = threading.local()
     failures: list[str] = []
     latencies: list[float] = []
@@ -381,7 +401,7 @@ def campaign(base_urls, serials, key, clients, batch, when):
         started = time.perf_counter()
         for attempt in range(3):
             try:
-                response = local.http.post(url, json={"measurements": body})
+                response = local.http.post(url, content=body)
                 break
             except httpx.TransportError:
                 # A keep-alive connection the server closed meanwhile: every reading carries an
@@ -491,10 +511,15 @@ def main() -> None:
 
         if not args.no_campaign:
             cpu_before = sum(cpu_s(i["pid"]) for i in infos)
+            pg_before = postgres_cpu_s(args.database)
+            own_before = time.process_time()
             elapsed_s, failures, latencies, accepted, n_batches = campaign(
                 big_urls, serials, key, args.clients, args.batch, when
             )
             cpu_used = sum(cpu_s(i["pid"]) for i in infos) - cpu_before
+            own_used = time.process_time() - own_before
+            pg_after = postgres_cpu_s(args.database)
+            pg_used = sum(t - pg_before.get(pid, 0.0) for pid, t in pg_after.items())
             n = 2 * len(serials)
             figures["campaign_s"] = elapsed_s
             engine = make_engine(big)
@@ -512,6 +537,11 @@ def main() -> None:
                 f"{current} summaries current; replicas' CPU {cpu_used:.0f} s = "
                 f"{cpu_used / n * 1e3:.1f} ms a reading; {load()}",
                 flush=True,
+            )
+            print(
+                f"  beside the replicas: PostgreSQL's sessions on {args.database} {pg_used:.0f} s "
+                f"of CPU ({pg_used / n * 1e3:.1f} ms a reading), this script's clients "
+                f"{own_used:.1f} s"
             )
             for failure in failures[:5]:
                 print("  failed:", failure)

@@ -562,3 +562,20 @@ def test_every_prefetched_read_is_used(tab, name):
         # The head page reads its head once more when it draws (refreshAll).
         assert started.count(path) == (2 if name == "head" else 1), (path, started)
     assert tab.errors == []
+
+
+def test_fleet_page_loads_plotly_after_its_table(tab):
+    # The table and status counts first (tableReady); plotly.js, over a second to compile on a
+    # cold cache, only then, for the chart, whose place is kept meanwhile (bench/scale.py).
+    tab.open("/")
+    page = tab.page
+    table_ms = float(page.evaluate("document.body.dataset.tableReadyMs"))
+    starts = page.evaluate(
+        "performance.getEntriesByType('resource')"
+        ".filter(e => e.name.endsWith('/vendor/plotly.min.js')).map(e => e.startTime)"
+    )
+    assert len(starts) == 1 and starts[0] >= table_ms, (starts, table_ms)
+    assert float(page.evaluate("document.body.dataset.readyMs")) >= table_ms
+    assert page.evaluate("document.getElementById('timeline').data.length") >= 2
+    assert page.get_attribute("#timeline", "data-loading") is None
+    assert tab.errors == []

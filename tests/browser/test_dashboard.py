@@ -579,3 +579,24 @@ def test_fleet_page_loads_plotly_after_its_table(tab):
     assert page.evaluate("document.getElementById('timeline').data.length") >= 2
     assert page.get_attribute("#timeline", "data-loading") is None
     assert tab.errors == []
+
+
+def test_fleet_first_screen_shows_the_table_beside_a_tall_chart(tab):
+    # 40 due axes make the chart 950 px tall: it scrolls in its box, so at 1366×900 the filters,
+    # the status counts and the first head are on the first screen when the table is ready,
+    # not below a chart that is still loading.
+    page = tab.page
+    page.set_viewport_size({"width": 1366, "height": 900})
+    tab.open("/")
+    page.evaluate("document.getElementById('timeline').style.height = '950px'")
+    box = page.evaluate(
+        "(() => { const r = document.querySelector('.chart-scroll').getBoundingClientRect();"
+        " return [r.height, document.querySelector('.chart-scroll').scrollHeight]; })()"
+    )
+    assert box[0] <= 380 < box[1], box
+    first_row = page.evaluate(
+        "document.querySelector('#fleet-body tr').getBoundingClientRect().bottom"
+    )
+    totals = page.evaluate("document.getElementById('fleet-totals').getBoundingClientRect().top")
+    assert totals < first_row <= 900, (totals, first_row)
+    assert tab.errors == []

@@ -244,13 +244,17 @@ async function renderTimeline() {
       marker: { symbol: withJob.map((r) => (late(r) ? "x" : "diamond")), size: 11,
         color: withJob.map((r) => (late(r) ? "#b3261e" : "#2e7d4f")), line: { width: 1, color: "#1d2733" } } });
   }
+  // The dates on top: a tall chart scrolls in its box (.chart-scroll), and its first rows are
+  // the soonest; the legend sits above the dates (its y in paper units of the plot's height).
+  const margin = { t: 64, b: 8 };
+  const plotPx = Math.max(1, parseFloat(el.style.height) - margin.t - margin.b);
   await Plotly.react(el, traces, layout({
     // The left margin fits the widest row label, measured here once: Plotly's automargin would
     // measure every label and lay the chart out twice (bench/dashboard_compare.py).
-    margin: { l: labelMarginPx(y), r: 16, t: 8, b: 40 },
-    xaxis: { type: "date", range: [new Date(now - 3 * DAY_MS).toISOString(), new Date(end).toISOString()] },
+    margin: { l: labelMarginPx(y), r: 16, ...margin },
+    xaxis: { type: "date", side: "top", range: [new Date(now - 3 * DAY_MS).toISOString(), new Date(end).toISOString()] },
     yaxis: { type: "category", autorange: "reversed", automargin: false, gridcolor: "#f0f2f5" },
-    legend: { orientation: "h", y: 1.02, yanchor: "bottom", x: 0 },
+    legend: { orientation: "h", y: 1 + 30 / plotPx, yanchor: "bottom", x: 0 },
     showlegend: rows.length > 0,
     shapes: [{ type: "line", xref: "x", yref: "paper", x0: new Date(now).toISOString(), x1: new Date(now).toISOString(), y0: 0, y1: 1, line: { color: "#b3261e", width: 1 } }],
   }), { ...PLOT_CONFIG, displayModeBar: false });

@@ -7,12 +7,13 @@ from urllib.parse import quote
 
 import pytest
 
+from shimcast.core.estimation import STATUS_RANK
+
 pytestmark = pytest.mark.browser
 
 # The committed screenshots are refreshed only on request, so `make test` leaves the tree clean:
 # SHIMCAST_UPDATE_SCREENSHOTS=1 make test
 DOCS_SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
-STATUS_RANK = {"unknown": 0, "ok": 1, "plan": 2, "review": 3, "due": 4, "overdue": 5}
 
 
 def arcsec_text(deg: float) -> str:

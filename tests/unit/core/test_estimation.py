@@ -162,7 +162,7 @@ def test_forecast_of_linear_trend_crosses_when_expected():
     )
     assert axis_status(f, state.n_readings, 300.0) == "ok"
     again = forecast(state, p, limit_deg=0.005, as_of_day=300.0)
-    assert again.due_p50_day == f.due_p50_day  # seeded
+    assert again.due_p50_day == f.due_p50_day  # deterministic (closed form; the MC is seeded)
 
 
 def test_forecast_uncertainty_widens_with_noise():

@@ -156,7 +156,7 @@ def is_stale(last_measured_at: datetime | None, now: datetime, interval_days: fl
 
 def axis_view(session: Session, axis: Axis, settings: Settings) -> dict:
     """One axis: its line (as in the fleet list), serial, reading count and drive."""
-    head = _lines(session, _by_id([axis.head_id]).subquery(), settings)[0]
+    head = _lines(session, _by_id([axis.head_id]), settings)[0]
     line = next(line for line in head["axes"] if line["name"] == axis.name)
     return {
         **line,
@@ -204,50 +204,50 @@ def _line_columns():
 
 
 def _lines(session: Session, heads, settings: Settings) -> list[dict]:
-    """Heads with their axis lines (``HeadOut``'s fields, as dicts) from one joined query over
-    the stored summary columns; ``heads`` is a subquery of the heads (``HEAD_COLUMNS``) and
-    their ``position`` in the answer.
+    """Heads with their axis lines (``HeadOut``'s fields, as dicts), in the order of ``heads``
+    (a query of ``HEAD_COLUMNS``): the heads first, then their axes and stored summary columns
+    in one query by ``head_id IN (…)``.
 
     The cost follows the number of heads, not the length of their history or the fleet's size:
-    only the columns a line shows are read (never the filter state JSON), rows are unpacked as
-    tuples, and no model is built per head or axis.
+    the axes are found by the head-id index (a join to the page made PostgreSQL hash all of a
+    10,000-head fleet's axes for a page of 200), only the columns a line shows are read (never
+    the filter state JSON), rows are unpacked as tuples, and no model is built per head or axis.
     """
+    connection = session.connection()  # Core rows: no ORM result layer
+    out: list[dict] = []
+    by_id: dict[int, dict] = {}
+    stale_days: dict[int, float] = {}
+    for head_id, serial, name, machine, site in connection.execute(heads).all():
+        head = dict(
+            zip(HEAD_KEYS, (serial, name, machine, site, "unknown", False, []), strict=True)
+        )
+        out.append(head)
+        by_id[head_id] = head
+        stale_days[head_id] = settings.stale_after_days_for(site)
+    if not by_id:
+        return out
     query = (
         select(
-            heads.c.serial,
-            heads.c.name,
-            heads.c.machine,
-            heads.c.site,
+            Axis.head_id,
             Axis.lead_mm,
             Axis.worm_starts,
             Axis.wheel_teeth,
             Axis.wheel_pitch_radius_mm,
             *_line_columns(),
         )
-        .select_from(heads)
-        .outerjoin(Axis, Axis.head_id == heads.c.id)
         .outerjoin(AxisEstimate, AxisEstimate.axis_id == Axis.id)
-        .order_by(heads.c.position, Axis.name)
+        .where(Axis.head_id.in_(list(by_id)))
+        .order_by(Axis.head_id, Axis.name)
     )
-    rows = session.connection().execute(query).all()  # Core rows: no ORM result layer
-    out: list[dict] = []
     now = datetime.now(UTC)
-    head: dict = {"serial": None}
-    for serial, name, machine, site, lead_mm, starts, teeth, r_p_mm, *values in rows:
-        if head["serial"] != serial:
-            values_of_head = (serial, name, machine, site, "unknown", False, [])
-            head = dict(zip(HEAD_KEYS, values_of_head, strict=True))
-            out.append(head)
-            stale_days = settings.stale_after_days_for(site)
-        if values[0] is None:  # a head without axes (outer join)
-            continue
+    for head_id, lead_mm, starts, teeth, r_p_mm, *values in connection.execute(query).all():
         line = dict(zip(STORED_KEYS, values, strict=True))
         line["status"] = line["status"] or "unknown"
-        line["stale"] = is_stale(line["last_measured_at"], now, stale_days)
+        line["stale"] = is_stale(line["last_measured_at"], now, stale_days[head_id])
         if r_p_mm is None:
             r_p_mm = default_wheel_pitch_radius_mm(lead_mm, starts, teeth)
         line["wheel_pitch_radius_mm"] = r_p_mm
-        head["axes"].append(line)
+        by_id[head_id]["axes"].append(line)
     for head in out:
         head["status"] = worst_status(axis["status"] for axis in head["axes"])
         head["stale"] = any(axis["stale"] for axis in head["axes"])
@@ -259,11 +259,11 @@ HEAD_COLUMNS = (Head.id, Head.serial, Head.name, Head.machine, Head.site)
 
 def _by_id(head_ids):
     """``_lines``'s ``heads`` for given head ids, in id order."""
-    return select(*HEAD_COLUMNS, Head.id.label("position")).where(Head.id.in_(head_ids))
+    return select(*HEAD_COLUMNS).where(Head.id.in_(head_ids)).order_by(Head.id)
 
 
 def head_view(session: Session, head: Head, settings: Settings) -> dict:
-    return _lines(session, _by_id([head.id]).subquery(), settings)[0]
+    return _lines(session, _by_id([head.id]), settings)[0]
 
 
 SORTS = ("serial", "due", "backlash")
@@ -379,15 +379,7 @@ def list_heads(
     total = session.scalar(select(func.count()).select_from(counted.subquery())) or 0
     if not total or offset >= total:
         return {"total": total, "items": []}
-    page = (
-        query.add_columns(
-            *HEAD_COLUMNS[1:], func.row_number().over(order_by=order).label("position")
-        )
-        .order_by(*order)
-        .limit(limit)
-        .offset(offset)
-        .subquery("page")
-    )
+    page = query.add_columns(*HEAD_COLUMNS[1:]).order_by(*order).limit(limit).offset(offset)
     return {"total": total, "items": _lines(session, page, settings)}
 
 
@@ -442,7 +434,7 @@ def fleet_summary(
     ).all()
     lines = {}
     if soonest:
-        page = _lines(session, _by_id(sorted({r.head_id for r in soonest})).subquery(), settings)
+        page = _lines(session, _by_id(sorted({r.head_id for r in soonest})), settings)
         lines = {(h["serial"], a["name"]): a for h in page for a in h["axes"]}
     sites = session.scalars(
         select(Head.site).where(Head.site != "").distinct().order_by(Head.site)

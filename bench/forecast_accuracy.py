@@ -40,6 +40,10 @@ temporary package, fitted the same way, for the side-by-side comparison.
 
     .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N] [--data sim|phm|both]
         [--reps N] [--accel fit|default] [--forecast analytic|mc] [--mc-seed N]
+        [--growth-to-limit fit|off]
+
+``--growth-to-limit off``: the fit never tries the fleet's growth-to-limit table (the model
+before it, for the same-run comparison).
 
 ``--forecast mc``: ours (and the tuning's crossing forecasts) use the Monte-Carlo reference
 instead of the closed-form first-passage CDF (the default), to compare the two on the same draws
@@ -344,6 +348,7 @@ def to_today(readings, est):
 
 OUR_FORECAST = forecast  # --forecast mc: functools.partial(forecast, method="mc")
 ACCEL_FIT = True  # False with --accel default (the default accelerating-model settings)
+GROWTH_TO_LIMIT = True  # False with --growth-to-limit off (the fit never tries the table)
 
 
 def fit_both(train: list[SimAxis], est) -> tuple[FilterParams, object]:
@@ -356,7 +361,12 @@ def fit_both(train: list[SimAxis], est) -> tuple[FilterParams, object]:
     if ACCEL_FIT:
         # The whole histories: the crossings are found in the readings (smoothed level), as
         # the service finds them in a fleet's own history.
-        ours = fit_accel_model([(a.readings, []) for a in train], ours, [LIMIT_DEG] * len(train))
+        ours = fit_accel_model(
+            [(a.readings, []) for a in train],
+            ours,
+            [LIMIT_DEG] * len(train),
+            growth_to_limit=GROWTH_TO_LIMIT,
+        )
     today = est.fit_params([(to_today(r, est), []) for r, _ in histories])
     return ours, today
 
@@ -368,6 +378,13 @@ def accel_label(p: FilterParams) -> str:
         f"sigma_a {p.accel_prior_sigma_deg_per_day2:g} q_j {p.accel_q_deg2_per_day5:g} "
         f"({p.n_fit_crossings} crossings), band scales by P50 lead "
         + "/".join(f"{v:.2f}" for v in p.band_scale_by_lead)
+        + "; growth to the limit by level "
+        + (
+            "/".join(f"{m * 30000:.2f}" if s > 0 else "-" for m, s in p.growth_to_limit_deg_per_day)
+            + " um/day (wear um at 30000 um/deg)"
+            if p.growth_to_limit_deg_per_day
+            else "not used"
+        )
     )
 
 
@@ -477,6 +494,12 @@ def main() -> None:
         help="accelerating-wear settings: fitted on the training crossings, or the defaults",
     )
     parser.add_argument(
+        "--growth-to-limit",
+        choices=("fit", "off"),
+        default="fit",
+        help="the fleet's growth to the limit by level: tried by the fit, or never (before)",
+    )
+    parser.add_argument(
         "--profile",
         choices=("steady", "eol"),
         default="steady",
@@ -490,13 +513,14 @@ def main() -> None:
     )
     parser.add_argument("--mc-seed", type=int, default=0, help="the Monte Carlo's seed")
     args = parser.parse_args()
-    global ACCEL_FIT, PROFILE, OUR_FORECAST
+    global ACCEL_FIT, PROFILE, OUR_FORECAST, GROWTH_TO_LIMIT
     if args.forecast == "mc":
         OUR_FORECAST = functools.partial(forecast, method="mc", seed=args.mc_seed)
         tuning.forecast = OUR_FORECAST  # fit_accel_model's crossing forecasts too
     seed_note = f", seed {args.mc_seed}" if args.forecast == "mc" else ""
     print(f"forecast method (ours and its tuning): {args.forecast}{seed_note}")
     ACCEL_FIT = args.accel == "fit"
+    GROWTH_TO_LIMIT = args.growth_to_limit == "fit"
     PROFILE = args.profile
     if args.reps is None:
         args.reps = 3 if args.quick else 10

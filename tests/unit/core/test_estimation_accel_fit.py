@@ -81,6 +81,7 @@ def test_a_fleet_that_wears_faster_near_the_limit_picks_more_acceleration():
         "n_fit_crossings": 6,
         "fit_crossing_loss": fitted.fit_crossing_loss,
         "band_scale_by_lead": fitted.band_scale_by_lead,
+        "growth_to_limit_deg_per_day": fitted.growth_to_limit_deg_per_day,
     }
     assert any(fitted == DEFAULT_PARAMS.with_updates(**c, **extra) for c in ACCEL_CANDIDATES)
     # Stored and read back with the rest of the parameters.

@@ -32,6 +32,7 @@ from .kalman import (
     transition,
 )
 from .params import FilterParams
+from .prior import growth_to_limit_update
 
 Z90 = 1.2815515655446004  # standard normal 90% quantile
 PLAN_WITHIN_DAYS = 30.0
@@ -418,15 +419,17 @@ def _scaled_band(p10: float, p50: float, p90: float, scales: tuple[float, ...]):
 
 
 def _mixture_models(
-    state: AxisFilterState, params: FilterParams, dt: float
+    state: AxisFilterState, params: FilterParams, dt: float, limit_deg: float | None = None
 ) -> tuple[list[_Model], np.ndarray, np.ndarray]:
     """The forecast's mixture predicted ``dt`` days on: the steady model's (b, g) with weight
-    1 - mu and, when it runs, the accelerating model's (b, g, a) with weight mu; and the steady
-    filter's predicted x, P."""
+    1 - mu (conditioned on the fleet's growth to ``limit_deg`` at its level when the params
+    carry that table: :func:`.prior.growth_to_limit_update`) and, when it runs, the
+    accelerating model's (b, g, a) with weight mu; and the steady filter's predicted x, P."""
     x, P = _predicted(state.x, state.P, dt, params)
     q = params.q_deg2_per_day3
     mu = float(state.accel_probability) if state.accel_x is not None else 0.0
-    models = [_Model(x[:2, 0].copy(), P[:2, :2].copy(), q, 1.0 - mu)]
+    xs, Ps = (x, P) if limit_deg is None else growth_to_limit_update(x, P, params, limit_deg)
+    models = [_Model(xs[:2, 0].copy(), Ps[:2, :2].copy(), q, 1.0 - mu)]
     if state.accel_x is not None:
         F = accel_transition(dt)
         ax = F @ state.accel_x
@@ -479,7 +482,7 @@ def forecast(
     """
     if state is None:
         return None
-    models, x, P = _mixture_models(state, params, max(as_of_day - state.t_day, 0.0))
+    models, x, P = _mixture_models(state, params, max(as_of_day - state.t_day, 0.0), limit_deg)
     b, g = float(x[0, 0]), float(x[1, 0])
     b_sd = math.sqrt(max(P[0, 0], 0.0))
     g_sd = math.sqrt(max(P[1, 1], 0.0))

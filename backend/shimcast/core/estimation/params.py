@@ -73,6 +73,13 @@ class FilterParams:
         :data:`shimcast.core.estimation.forecast.BAND_LEAD_EDGES_DAYS`); 1 (the paths' own
         quantiles) unless fit_accel_model chose the accelerating member and calibrated them on
         the same crossings (each at most 1: it only narrows a band that was too wide).
+    growth_to_limit_deg_per_day: the fleet's growth to the limit by level, one (mean, sd) in
+        deg/day per bucket of the level's fraction of the limit (b / limit in [i/10, (i+1)/10)):
+        the mean growth G = (limit - b) / (t_c - t) its axes needed from such a level to their
+        observed crossing t_c.  The forecast conditions the steady model's growth on it
+        (:func:`shimcast.core.estimation.prior.growth_to_limit_update`); (0, 0) in a bucket, or
+        an empty table (the default, until fit_accel_model finds it forecasts the fleet's
+        crossings better), leaves the growth as the filter has it.
     """
 
     q_deg2_per_day3: float = 1.0e-14
@@ -107,6 +114,7 @@ class FilterParams:
     n_fit_crossings: int = 0
     fit_crossing_loss: float | None = None
     band_scale_by_lead: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    growth_to_limit_deg_per_day: tuple[tuple[float, float], ...] = ()
 
     @property
     def gate_nis(self) -> float:
@@ -165,6 +173,7 @@ class FilterParams:
             "n_fit_crossings": self.n_fit_crossings,
             "fit_crossing_loss": self.fit_crossing_loss,
             "band_scale_by_lead": list(self.band_scale_by_lead),
+            "growth_to_limit_deg_per_day": [list(b) for b in self.growth_to_limit_deg_per_day],
         }
 
     @classmethod
@@ -176,6 +185,10 @@ class FilterParams:
                 kwargs[key] = {str(m): float(v) for m, v in kwargs[key].items()}
         if "band_scale_by_lead" in kwargs:
             kwargs["band_scale_by_lead"] = tuple(float(v) for v in kwargs["band_scale_by_lead"])
+        if "growth_to_limit_deg_per_day" in kwargs:
+            kwargs["growth_to_limit_deg_per_day"] = tuple(
+                (float(m), float(s)) for m, s in kwargs["growth_to_limit_deg_per_day"]
+            )
         return cls(**kwargs)
 
 

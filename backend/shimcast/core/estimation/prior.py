@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
+import numpy as np
+
 from .params import FilterParams
 
 MIN_FLEET_AXES = 3
@@ -40,3 +42,71 @@ def fleet_growth_prior(
     return params.with_updates(
         growth_prior_deg_per_day=mean, growth_prior_sigma_deg_per_day=math.sqrt(var)
     )
+
+
+# --- growth to the limit by level (empirical Bayes over the fleet's crossings) ---------------
+
+GROWTH_TO_LIMIT_BUCKETS = 10
+"""Buckets of the level's fraction of the limit, b / limit in [i/10, (i+1)/10) (the last one
+also takes b >= limit): FilterParams.growth_to_limit_deg_per_day holds one (mean, sd) each."""
+GROWTH_TO_LIMIT_MIN_POINTS = 10
+
+
+def level_bucket(level_deg: float, limit_deg: float) -> int:
+    """Bucket of ``level_deg / limit_deg`` (clipped to the first and the last)."""
+    fraction = level_deg / limit_deg if limit_deg > 0.0 else 0.0
+    return min(
+        max(int(math.floor(fraction * GROWTH_TO_LIMIT_BUCKETS)), 0), GROWTH_TO_LIMIT_BUCKETS - 1
+    )
+
+
+def growth_to_limit_table(
+    samples: Iterable[tuple[float, float]], min_points: int = GROWTH_TO_LIMIT_MIN_POINTS
+) -> tuple[tuple[float, float], ...]:
+    """Per level bucket the mean and sample sd of the fleet's growth to the limit.
+
+    ``samples``: (level fraction b_i / limit, G_i) of the fleet's readings before a crossing,
+    G_i = (limit - b_i) / (t_c - t_i) (deg/day) the mean growth the axis then needed to reach
+    its limit at its observed crossing t_c.  A bucket with fewer than ``min_points`` samples (or
+    no spread) gets (0, 0): no prior there."""
+    by_bucket: list[list[float]] = [[] for _ in range(GROWTH_TO_LIMIT_BUCKETS)]
+    for fraction, growth in samples:
+        if math.isfinite(fraction) and math.isfinite(growth):
+            by_bucket[level_bucket(fraction, 1.0)].append(float(growth))
+    table = []
+    for g in by_bucket:
+        n = len(g)
+        if n < max(min_points, 2):
+            table.append((0.0, 0.0))
+            continue
+        mean = sum(g) / n
+        sd = math.sqrt(sum((v - mean) ** 2 for v in g) / (n - 1))
+        table.append((mean, sd) if sd > 0.0 else (0.0, 0.0))
+    return tuple(table)
+
+
+def growth_to_limit_update(
+    x: np.ndarray, P: np.ndarray, params: FilterParams, limit_deg: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(b, g, ...) ~ N(x, P) conditioned on the fleet's growth to the limit at this level.
+
+    With (m, s) = params.growth_to_limit_deg_per_day[bucket of x_b / limit] the growth gets the
+    pseudo-observation m = g + e, e ~ N(0, s^2) (H = [0, 1, 0, ...]):
+
+        S = P_gg + s^2,  K = P H' / S,  x' = x + K (m - x_g),  P' = P - K H P,
+
+    so an axis whose own readings say little about its growth (a young axis in run-in, a long
+    plateau) is forecast with the rate the fleet's axes needed from that level to their limit,
+    and one whose readings pin its growth down keeps it.  No table, or (0, 0) in the bucket: x, P
+    unchanged."""
+    table = params.growth_to_limit_deg_per_day
+    if not table:
+        return x, P
+    mean, sd = table[level_bucket(float(x[0, 0]), limit_deg)]
+    if sd <= 0.0:
+        return x, P
+    S = float(P[1, 1]) + sd * sd
+    gain = P[:, 1:2] / S
+    x = x + gain * (mean - float(x[1, 0]))
+    P = P - gain @ P[1:2, :]
+    return x, 0.5 * (P + P.T)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
@@ -30,6 +31,7 @@ from .kalman import (
 )
 from .likelihood import compile_histories, compiled_log_likelihood
 from .params import DEFAULT_PARAMS, FilterParams
+from .prior import growth_to_limit_table
 
 MIN_FLEET_READINGS = 40
 MIN_AXES = 2
@@ -135,19 +137,13 @@ BAND_SCALE_MIN = 0.25
 BAND_MIN_POINTS = 10  # fewer crossings in a P50-lead bucket: its band stays as the paths give it
 
 
-def observed_crossings(
-    readings: Sequence[Reading],
-    adjustments: Sequence[Adjustment],
-    params: FilterParams,
-    limit_deg: float,
-) -> list[float]:
-    """Days at which the RTS-smoothed 20 °C level first reached ``limit_deg`` in each stretch
-    between shim changes: linear interpolation between the last smoothed value below the limit
-    and the first at or above it."""
-    h = history(readings, adjustments, params)
+def _stretch_crossings(h, limit_deg: float) -> tuple[np.ndarray, list[tuple[int, float]]]:
+    """(stretch index of each reading, [(stretch, t_c)]): the first time the smoothed level of
+    ``h`` reaches ``limit_deg`` in each stretch between shim changes, linear between the last
+    smoothed value below the limit and the first at or above it."""
     adj = np.sort(np.asarray(h.adjustment_t_day, dtype=float))
     stretch = np.searchsorted(adj, h.t_day, side="right")
-    out: list[float] = []
+    out: list[tuple[int, float]] = []
     seen: set[int] = set()
     level = h.smoothed_deg
     for i in range(1, len(level)):
@@ -157,52 +153,108 @@ def observed_crossings(
             continue
         seen.add(int(stretch[i]))
         frac = (limit_deg - level[i - 1]) / (level[i] - level[i - 1])
-        out.append(float(h.t_day[i - 1] + frac * (h.t_day[i] - h.t_day[i - 1])))
-    return out
+        out.append((int(stretch[i]), float(h.t_day[i - 1] + frac * (h.t_day[i] - h.t_day[i - 1]))))
+    return stretch, out
 
 
-def _crossing_points(histories, params, limits_deg, horizons_days):
-    """Per axis with a crossing: (events, limit, [(as_of, t_cross, horizon index)]) for every
-    observed crossing and horizon h with as_of = t_cross - h after the axis's third reading and
-    no shim change in (as_of, t_cross]."""
+def observed_crossings(
+    readings: Sequence[Reading],
+    adjustments: Sequence[Adjustment],
+    params: FilterParams,
+    limit_deg: float,
+) -> list[float]:
+    """Days at which the RTS-smoothed 20 °C level first reached ``limit_deg`` in each stretch
+    between shim changes: linear interpolation between the last smoothed value below the limit
+    and the first at or above it."""
+    _, crossings = _stretch_crossings(history(readings, adjustments, params), limit_deg)
+    return [t for _, t in crossings]
+
+
+def growth_to_limit_samples(
+    readings: Sequence[Reading],
+    adjustments: Sequence[Adjustment],
+    params: FilterParams,
+    limit_deg: float,
+) -> tuple[list[float], list[tuple[float, float]]]:
+    """(observed crossings, samples) from one smoothing of the history: the samples are
+    (b_i / limit, (limit - b_i) / (t_c - t_i)) for every reading i before the observed crossing
+    t_c of its stretch, b_i its smoothed 20 °C level: the mean growth the axis needed from that
+    level to its limit (what :func:`.prior.growth_to_limit_table` tabulates)."""
+    h = history(readings, adjustments, params)
+    stretch, crossings = _stretch_crossings(h, limit_deg)
+    samples = []
+    for s, t_c in crossings:
+        for t, b, st in zip(h.t_day, h.smoothed_deg, stretch, strict=True):
+            if st == s and t < t_c and b < limit_deg:
+                samples.append((float(b / limit_deg), float((limit_deg - b) / (t_c - t))))
+    return [t for _, t in crossings], samples
+
+
+@dataclass(frozen=True)
+class _CrossingAxis:
+    """An axis with observed crossings: its events, limit, forecast points (as_of, t_cross,
+    horizon index), growth-to-limit samples and its index in the histories."""
+
+    events: list
+    limit_deg: float
+    points: list[tuple[float, float, int]]
+    samples: list[tuple[float, float]]
+    index: int
+
+
+def _crossing_points(histories, params, limits_deg, horizons_days) -> list[_CrossingAxis]:
+    """Per axis with a crossing: every observed crossing and horizon h with as_of = t_cross - h
+    after the axis's third reading and no shim change in (as_of, t_cross]."""
     points = []
-    for (readings, adjustments), limit in zip(histories, limits_deg, strict=True):
+    for index, ((readings, adjustments), limit) in enumerate(
+        zip(histories, limits_deg, strict=True)
+    ):
         if len(readings) < 3 or max(r.backlash_deg for r in readings) < 0.9 * limit:
             continue  # no reading near the limit: no crossing (skips the smoother)
         third = sorted(r.t_day for r in readings)[2]
         adj_days = [a.t_day for a in adjustments]
         pts = []
-        for t_cross in observed_crossings(readings, adjustments, params, limit):
+        crossings, samples = growth_to_limit_samples(readings, adjustments, params, limit)
+        for t_cross in crossings:
             for k, h in enumerate(horizons_days):
                 as_of = t_cross - h
                 if as_of < third or any(as_of < t <= t_cross for t in adj_days):
                     continue
                 pts.append((as_of, t_cross, k))
         if pts:
-            points.append((merge_events(readings, adjustments), limit, sorted(pts)))
+            points.append(
+                _CrossingAxis(
+                    merge_events(readings, adjustments), limit, sorted(pts), samples, index
+                )
+            )
     return points
 
 
-def crossing_forecasts(points, params: FilterParams) -> list[list[tuple]]:
+def crossing_forecasts(
+    points: Sequence[_CrossingAxis], params: FilterParams | Sequence[FilterParams]
+) -> list[list[tuple]]:
     """Per axis: (horizon index, t_cross - as_of, P10, P50, P90 as days after as_of, None when
-    missing) of the forecast made at each point, from one replay of the axis."""
+    missing) of the forecast made at each point, from one replay of the axis (``params`` one
+    for all or one per axis)."""
     out = []
-    for events, limit, pts in points:
+    for j, axis in enumerate(points):
+        p = params if isinstance(params, FilterParams) else params[j]
+        events = axis.events
         state = None
         i = 0
         rows = []
-        for as_of, t_cross, k in pts:
+        for as_of, t_cross, k in axis.points:
             while i < len(events) and events[i].t_day <= as_of:
                 e = events[i]
                 if isinstance(e, Adjustment):
-                    state = apply_adjustment(state, e, params)
+                    state = apply_adjustment(state, e, p)
                 else:
-                    state = update(state, e, params).state
+                    state = update(state, e, p).state
                 i += 1
             f = forecast(
                 state,
-                params,
-                limit,
+                p,
+                axis.limit_deg,
                 as_of,
                 horizon_days=MISSING_DUE_DAYS,
                 n_paths=FIT_FORECAST_PATHS,
@@ -257,6 +309,32 @@ def band_scales_for(
     return tuple(scales)
 
 
+def _bootstrap_wins(errors: Sequence[list], reference: list, n_h: int, resamples: int) -> list:
+    """Share of ``resamples`` paired bootstrap resamples of the axes (seeded) in which each of
+    ``errors`` has a lower :func:`crossing_loss` than ``reference``."""
+    rng = np.random.default_rng(0)
+    n = len(reference)
+    draws = [rng.integers(0, n, n) for _ in range(resamples)]
+    ref = np.array([crossing_loss([reference[i] for i in d], n_h) for d in draws])
+    return [
+        float((np.array([crossing_loss([e[i] for i in d], n_h) for d in draws]) < ref).mean())
+        for e in errors
+    ]
+
+
+def _leave_one_out_tables(
+    points: Sequence[_CrossingAxis], of: Sequence[_CrossingAxis]
+) -> list[tuple]:
+    """Per axis of ``of`` the growth-to-limit table of the other axes' samples in ``points``
+    (so an axis's own crossing does not forecast itself when the table is judged)."""
+    return [
+        growth_to_limit_table(
+            s for other in points if other.index != axis.index for s in other.samples
+        )
+        for axis in of
+    ]
+
+
 def fit_accel_model(
     histories: Sequence[tuple[Sequence[Reading], Sequence[Adjustment]]],
     params: FilterParams,
@@ -267,42 +345,63 @@ def fit_accel_model(
     resamples: int = BOOTSTRAP_RESAMPLES,
     confidence: float = BOOTSTRAP_CONFIDENCE,
     band_min_points: int = BAND_MIN_POINTS,
+    growth_to_limit: bool = True,
 ) -> FilterParams:
-    """The accelerating-wear member's settings (switching probabilities, sigma_a, q_j) from the
-    fleet's own limit crossings, as the growth prior comes from the fleet's growths.
+    """The accelerating-wear member's settings (switching probabilities, sigma_a, q_j) and the
+    fleet's growth to the limit by level from the fleet's own limit crossings, as the growth
+    prior comes from the fleet's growths.
 
     For every crossing the histories show (:func:`observed_crossings`, each axis with its own
     limit) forecast from the events up to h days before it (h in ``horizons_days``) with each
     candidate; :func:`crossing_loss` scores them. A candidate replaces the reference (the first,
     the steady model alone) only if it beats it in at least ``confidence`` of ``resamples``
     bootstrap resamples of the axes (paired, seeded); of those the one with the lowest loss
-    wins. If that is not the reference, the winner's band is then calibrated on the same
-    crossings (:func:`band_scales_for`: per P50-lead bucket, 85 % inside [P10, P90], only
-    narrowed). The one-step likelihood that fits q cannot make this choice: a reading one interval
-    ahead barely tells the two models apart (on both benches it prefers the steady model), while
-    the due date depends on whether wear speeds up towards the limit. Fewer than
-    ``min_crossings`` crossings: ``params`` unchanged (the defaults' moderate share stays)."""
+    wins. Then the growth-to-limit table (``growth_to_limit``;
+    :func:`.prior.growth_to_limit_table` of the smoothed levels before each crossing) is
+    tried on the winner the same way, each axis forecast with the table of the other axes
+    (leave one axis out), and kept only if it wins in ``confidence`` of the resamples. If
+    anything but the reference was chosen, the band is then calibrated on the same crossings
+    (:func:`band_scales_for`: per P50-lead bucket, 85 % inside [P10, P90], only narrowed).
+    The one-step likelihood that fits q cannot make these choices: a reading one interval ahead
+    barely tells the models apart (on both benches it prefers the steady model), while the due
+    date depends on whether wear speeds up towards the limit.
+    Fewer than ``min_crossings`` crossings: ``params`` unchanged (the defaults' moderate share
+    stays, no table)."""
     histories = [(list(r), list(a)) for r, a in histories]
     points = _crossing_points(histories, params, limits_deg, horizons_days)
-    n_crossings = sum(len({t for _, t, _ in pts}) for _, _, pts in points)
+    n_crossings = sum(len({t for _, t, _ in axis.points}) for axis in points)
     if n_crossings < min_crossings:
         return params
     n_h = len(horizons_days)
     unscaled = (1.0,) * (len(BAND_LEAD_EDGES_DAYS) + 1)
-    trials = [params.with_updates(**c, band_scale_by_lead=unscaled) for c in candidates]
+    trials = [
+        params.with_updates(**c, band_scale_by_lead=unscaled, growth_to_limit_deg_per_day=())
+        for c in candidates
+    ]
     errors = [crossing_forecasts(points, p) for p in trials]
     full = [crossing_loss(e, n_h) for e in errors]
-    rng = np.random.default_rng(0)
-    draws = [rng.integers(0, len(points), len(points)) for _ in range(resamples)]
-    boot = np.array([[crossing_loss([e[i] for i in d], n_h) for d in draws] for e in errors])
-    wins = (boot[1:] < boot[0]).mean(axis=1)
+    wins = _bootstrap_wins(errors[1:], errors[0], n_h, resamples)
     best = 0
     for j, share in enumerate(wins, start=1):
         if share >= confidence and full[j] < full[best]:
             best = j
-    # Only where the fit found evidence for the accelerating member is its band calibrated; the
-    # steady model's band is left as the paths give it.
-    scales = band_scales_for(errors[best], min_points=band_min_points) if best else unscaled
-    return trials[best].with_updates(
-        band_scale_by_lead=scales, n_fit_crossings=n_crossings, fit_crossing_loss=full[best]
+    chosen, chosen_errors, loss = trials[best], errors[best], full[best]
+    if growth_to_limit:
+        loo = [
+            chosen.with_updates(growth_to_limit_deg_per_day=t)
+            for t in _leave_one_out_tables(points, points)
+        ]
+        table_errors = crossing_forecasts(points, loo)
+        table_loss = crossing_loss(table_errors, n_h)
+        share = _bootstrap_wins([table_errors], chosen_errors, n_h, resamples)[0]
+        if share >= confidence and table_loss < loss:
+            table = growth_to_limit_table(s for axis in points for s in axis.samples)
+            chosen = chosen.with_updates(growth_to_limit_deg_per_day=table)
+            chosen_errors, loss = table_errors, table_loss
+    # Only where the fit found evidence for a change of the steady model is the band
+    # calibrated; the steady model's band is left as the paths give it.
+    changed = best != 0 or bool(chosen.growth_to_limit_deg_per_day)
+    scales = band_scales_for(chosen_errors, min_points=band_min_points) if changed else unscaled
+    return chosen.with_updates(
+        band_scale_by_lead=scales, n_fit_crossings=n_crossings, fit_crossing_loss=loss
     )

@@ -41,6 +41,9 @@ def test_table_is_mean_and_sample_sd_per_bucket_and_empty_where_too_few():
     # Bucket 8: one sample only, below min_points: no prior there.
     samples = [(0.31, 1e-6), (0.35, 2e-6), (0.39, 3e-6), (0.85, 9e-6)]
     table = growth_to_limit_table(samples, min_points=3)
+    # From 0.8 of the limit on no bucket is kept, however many samples it has.
+    assert growth_to_limit_table([(0.85, 1e-6), (0.86, 2e-6)] * 5, min_points=3)[8] == (0.0, 0.0)
+    assert growth_to_limit_table([(0.75, 1e-6), (0.76, 2e-6)] * 5, min_points=3)[7][0] > 0.0
     assert len(table) == GROWTH_TO_LIMIT_BUCKETS
     assert table[3] == pytest.approx((2e-6, 1e-6))
     assert table[8] == (0.0, 0.0)
@@ -148,16 +151,18 @@ def test_a_growth_the_readings_pin_down_keeps_its_forecast():
 
 
 def test_a_fleet_with_similar_lives_keeps_the_table():
-    # Eight axes run in by 0.0015 deg within ~90 days, then wear at 3.8-4.2e-6 deg/day, read
-    # by dial indicator (sigma 4e-4) every 10 days: their crossings come ~500 days in, and from
-    # a plateau level the fleet's growth to the limit forecasts them better than each axis's
-    # noisy growth (leave one axis out, >= 90 % of the bootstrap resamples). Without the table
-    # the fit keeps the steady model and no band factor.
+    # Eight axes run in by 0.0015 deg, wear at 2e-6 deg/day, then speed up from day 350
+    # (a = 1.8-2.2e-7 deg/day^2), read by dial indicator (sigma 4e-4) every 10 days: they cross
+    # ~100 days after the speed-up, 90 days before it their level is ~0.75 of the limit, and
+    # from there the fleet's growth to the limit forecasts them better than each axis's noisy
+    # growth (leave one axis out, >= 90 % of the bootstrap resamples).
     rng = np.random.default_rng(1)
-    t = np.arange(0.0, 700.0, 10.0)
+    t = np.arange(0.0, 600.0, 10.0)
     fleet = []
     for _ in range(8):
-        level = 0.003 - 0.0015 * np.exp(-t / 30.0) + rng.uniform(3.8e-6, 4.2e-6) * t
+        a = rng.uniform(1.8e-7, 2.2e-7)
+        speed_up = np.where(t > 350.0, 0.5 * a * (t - 350.0) ** 2, 0.0)
+        level = 0.003 - 0.0015 * np.exp(-t / 30.0) + 2e-6 * t + speed_up
         readings = [
             Reading(float(ti), float(b + 4e-4 * rng.standard_normal()), "dial_indicator")
             for ti, b in zip(t, level, strict=True)
@@ -165,13 +170,12 @@ def test_a_fleet_with_similar_lives_keeps_the_table():
         fleet.append((readings, []))
     fitted = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 8)
     assert fitted.n_fit_crossings == 8
-    assert fitted.accel_enter_probability == 0.0
     table = fitted.growth_to_limit_deg_per_day
     assert len(table) == 10
-    plateau = [m for m, s in table[6:9] if s > 0]
-    assert plateau and all(3e-6 < m < 6e-6 for m in plateau)
+    assert any(s > 0 for _, s in table[5:8])
+    # None from 0.8 of the limit on (GROWTH_TO_LIMIT_MAX_FRACTION).
+    assert table[8] == table[9] == (0.0, 0.0)
     assert all(0.25 <= s <= 1.0 for s in fitted.band_scale_by_lead)
     assert FilterParams.from_dict(fitted.to_dict()) == fitted
     without = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 8, growth_to_limit=False)
     assert without.growth_to_limit_deg_per_day == ()
-    assert without.band_scale_by_lead == (1.0, 1.0, 1.0)

@@ -41,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _server import fresh_database  # noqa: E402
 from fleetgen import generate_fleet  # noqa: E402
+from scale import campaign_rows  # noqa: E402
 
 from shimcast.core import estimation  # noqa: E402
 from shimcast.database import make_engine, make_sessionmaker  # noqa: E402
@@ -69,19 +70,9 @@ def _timed_forecast(original):
 
 
 def bodies_of(serials: list[str], batch: int, when: datetime, round_index: int) -> list[bytes]:
-    """One reading per axis measured at ``when`` (+ seconds), in batches of ``batch``."""
-    rows = [
-        {
-            "serial": serial,
-            "axis": axis,
-            "measured_at": (when + timedelta(seconds=i % 3600)).isoformat(),
-            "backlash_deg": 0.0025 + (i % 97) * 1e-5,
-            "method": "laser_interferometer",
-            "temperature_c": 21.0,
-            "key": f"profile-{round_index}-{serial}-{axis}",
-        }
-        for i, (serial, axis) in enumerate((s, a) for s in serials for a in ("A", "C"))
-    ]
+    """One reading per axis measured at ``when`` (+ seconds), in batches of ``batch``: the
+    campaign's readings (``bench/scale.py``), keyed by round."""
+    rows = campaign_rows(serials, when, key_prefix=f"profile-{round_index}")
     return [orjson.dumps({"measurements": rows[i : i + batch]}) for i in range(0, len(rows), batch)]
 
 
@@ -121,7 +112,7 @@ def main() -> None:
     now = datetime.now(UTC).replace(microsecond=0)
     with contextlib.ExitStack() as stack:
         if args.template:
-            from scale import campaign_rows, fleet_serials, seeded_copy
+            from scale import fleet_serials, seeded_copy
 
             url, marker = stack.enter_context(
                 seeded_copy("shimcast_bench_batch_ingest", 10_000, reseed=False, keep=False)

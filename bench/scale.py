@@ -363,8 +363,10 @@ def list_p50_ms(big_url: str, small_url: str, runs: int, params: dict) -> tuple[
     return statistics.median(times["big"]), statistics.median(times["small"])
 
 
-def campaign_rows(serials: list[str], when: datetime) -> list[dict]:
-    """The campaign's readings: one per axis (``serials`` × A, C), measured on the day ``when``."""
+def campaign_rows(serials: list[str], when: datetime, key_prefix: str | None = None) -> list[dict]:
+    """The campaign's readings: one per axis (``serials`` × A, C), measured on the day ``when``
+    (keys ``<key_prefix>-<serial>-<axis>``, the prefix ``campaign-<day>`` by default)."""
+    key_prefix = key_prefix or f"campaign-{when:%Y%m%d}"
     return [
         {
             "serial": serial,
@@ -373,7 +375,7 @@ def campaign_rows(serials: list[str], when: datetime) -> list[dict]:
             "backlash_deg": 0.0025 + (i % 97) * 1e-5,
             "method": "laser_interferometer",
             "temperature_c": 21.0,
-            "key": f"campaign-{when:%Y%m%d}-{serial}-{axis}",
+            "key": f"{key_prefix}-{serial}-{axis}",
         }
         for i, (serial, axis) in enumerate((s, a) for s in serials for a in ("A", "C"))
     ]

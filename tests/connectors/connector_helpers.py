@@ -127,9 +127,19 @@ class LoopThread:
         return asyncio.run_coroutine_threadsafe(coroutine, self.loop).result(timeout_s)
 
     def close(self) -> None:
+        self.run(self._cancel_pending())
         self.loop.call_soon_threadsafe(self.loop.stop)
         self.thread.join(timeout=10)
         self.loop.close()
+
+    @staticmethod
+    async def _cancel_pending() -> None:
+        """End what is still scheduled (an OPC UA server's session timers outlive its stop), so
+        closing the loop destroys no pending task."""
+        tasks = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
 
 
 class Driver:

@@ -22,6 +22,10 @@ confirming reading); an unmatched, not harmful step recovers a filter that had l
 
 ``--profile eol`` adds end-of-life wear: on half of the axes, once the true level passes 50-80 %
 of the limit, the wear rate grows by a (lognormal around 8e-8 deg/day^2) per day.
+``--profile plateau`` adds plateaus instead: on half of the axes the wear rate falls to 10 % of
+its value for 100-300 days, starting 100-500 days in, then resumes (as the real curves hold flat
+between run-in and the end).  ``--profile three-phase``: both, drawn independently per axis
+(run-in, plateau, accelerating end: the shape of the real tool-wear curves).
 
 Real curves (``--data phm``): each of the nine flutes of cutters c1, c4, c6 is an axis with
 backlash_deg = wear_um / 30000 (150 um = the 0.005 deg limit), one cut = 2 days, a reading every
@@ -40,7 +44,7 @@ temporary package, fitted the same way, for the side-by-side comparison.
 
     .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N] [--data sim|phm|both]
         [--reps N] [--accel fit|default] [--forecast analytic|mc] [--mc-seed N]
-        [--growth-to-limit fit|off]
+        [--growth-to-limit fit|off] [--profile steady|eol|plateau|three-phase]
 
 ``--growth-to-limit off``: the fit never tries the fleet's growth-to-limit table (the model
 before it, for the same-run comparison).
@@ -110,8 +114,12 @@ METHOD_P = {
     "laser_interferometer": 0.07,
 }
 OUTLIER_P = 0.03
-PROFILE = "steady"  # --profile eol: end-of-life acceleration on EOL_AXIS_P of the axes
+PROFILE = "steady"  # --profile eol|plateau|three-phase (module docstring)
 EOL_AXIS_P = 0.5
+PLATEAU_AXIS_P = 0.5
+PLATEAU_START_DAY = (100.0, 500.0)
+PLATEAU_DAYS = (100.0, 300.0)
+PLATEAU_RATE_SHARE = 0.1  # the wear rate on a plateau, as a share of the axis's own rate
 EOL_START = (0.5, 0.8)  # share of the limit where the wear starts to speed up
 EOL_ACCEL_DEG_PER_DAY2 = 8e-8  # median a (lognormal, sigma 0.5): 6e-6 deg/day doubles in 75 d
 STEP_AXIS_P = 0.10
@@ -135,9 +143,13 @@ def simulate_axis(rng: np.random.Generator) -> SimAxis:
     dg = rng.normal(0.0, math.sqrt(Q_TRUE), days.size - 1)
     for i in range(1, days.size):
         g[i] = max(g[i - 1] + dg[i - 1], 0.0)
+    if PROFILE in ("plateau", "three-phase") and rng.random() < PLATEAU_AXIS_P:
+        start = rng.uniform(*PLATEAU_START_DAY)
+        on_plateau = (days >= start) & (days < start + rng.uniform(*PLATEAU_DAYS))
+        g = np.where(on_plateau, PLATEAU_RATE_SHARE * g, g)
     wear = np.concatenate([[0.0], np.cumsum(g[:-1])])
     truth = b0 + run_in + wear
-    if PROFILE == "eol" and rng.random() < EOL_AXIS_P:
+    if PROFILE in ("eol", "three-phase") and rng.random() < EOL_AXIS_P:
         # End-of-life wear: from a level of EOL_START of the limit on, the rate grows by a per day.
         start = rng.uniform(*EOL_START)
         a = rng.lognormal(math.log(EOL_ACCEL_DEG_PER_DAY2), 0.5)
@@ -501,9 +513,10 @@ def main() -> None:
     )
     parser.add_argument(
         "--profile",
-        choices=("steady", "eol"),
+        choices=("steady", "eol", "plateau", "three-phase"),
         default="steady",
-        help="simulator wear: run-in and a drifting rate, or also end-of-life acceleration",
+        help="simulator wear: run-in and a drifting rate, plus end-of-life acceleration, "
+        "plateaus, or both (module docstring)",
     )
     parser.add_argument(
         "--forecast",

@@ -39,12 +39,27 @@ Ours also gets the accelerating-wear model's settings from ``fit_accel_model`` o
 axes' whole histories (their smoothed level's limit crossings; ``--accel default`` keeps the
 constant defaults instead); the chosen settings are printed with the fit.
 
+Real curves (``--data mill``): the NASA Ames / UC Berkeley milling data set (Agogino & Goebel
+2007; bench/data/nasa_mill/): flank wear VB (mm) of one insert set per case, measured under a
+microscope between runs at irregular times.  Each case with at least 3 measured VB values is an
+axis (case 6, a single run, is left out) with backlash_deg = VB_mm / 90 (VB 0.45 mm = the
+0.005 deg limit; ``--mill-vb-limit`` for another), one minute of cutting time = 5 days, a reading
+at each measured VB (the data set's own times, missing VB skipped, no smoothing) with method
+noise as for PHM.  t_cross: the first measured VB at or above the limit, linearly interpolated
+from the measurement before it.  Folds: leave one cutting condition out (depth of cut, feed,
+material: 8 conditions of two cases each, case 15 alone once case 6 is left out), so neither a
+curve's own draws nor its twin insert set under the same condition are in training.  A curve
+that never reaches the limit is used for training (whole history) but not scored; a horizon or
+"all" point is scored only from the 3rd reading on (fewer horizons on fast-wearing cases: n is
+printed per row).
+
 "today" is the filter as it was before issue 9 (commit TODAY_COMMIT), loaded from git into a
 temporary package, fitted the same way, for the side-by-side comparison.
 
-    .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N] [--data sim|phm|both]
-        [--reps N] [--accel fit|default] [--forecast analytic|mc] [--mc-seed N]
-        [--growth-to-limit fit|off] [--profile steady|eol|plateau|three-phase]
+    .venv/bin/python bench/forecast_accuracy.py [--quick] [--seed N]
+        [--data sim|phm|mill|both|all] [--reps N] [--mill-vb-limit MM] [--accel fit|default]
+        [--forecast analytic|mc] [--mc-seed N] [--growth-to-limit fit|off]
+        [--profile steady|eol|plateau|three-phase]
 
 ``--growth-to-limit off``: the fit never tries the fleet's growth-to-limit table (the model
 before it, for the same-run comparison).
@@ -90,6 +105,9 @@ TODAY_COMMIT = "62123df"  # the estimation core before issue 9
 PHM_UM_PER_DEG = 30000.0
 PHM_DAYS_PER_CUT = 2.0
 PHM_CUTS_PER_READING = 5
+MILL_DIR = REPO / "bench" / "data" / "nasa_mill"
+MILL_VB_LIMIT_MM = 0.45  # --mill-vb-limit: VB at the 0.005 deg limit
+MILL_DAYS_PER_MIN = 5.0  # one minute of cutting time = 5 days
 
 LIMIT_DEG = 0.005
 HORIZONS_DAYS = (90, 30, 10)
@@ -363,10 +381,15 @@ ACCEL_FIT = True  # False with --accel default (the default accelerating-model s
 GROWTH_TO_LIMIT = True  # False with --growth-to-limit off (the fit never tries the table)
 
 
+def _until(axis: SimAxis) -> float:
+    """The end of a training axis' history: its crossing, or all of it if it never crosses."""
+    return axis.t_cross_day if axis.t_cross_day is not None else math.inf
+
+
 def fit_both(train: list[SimAxis], est) -> tuple[FilterParams, object]:
     """(ours: fitted + fleet growth prior + accelerating model fitted on the training axes'
     crossings, today's: fitted) on the training axes' histories."""
-    histories = [([r for r in a.readings if r.t_day <= a.t_cross_day], []) for a in train]
+    histories = [([r for r in a.readings if r.t_day <= _until(a)], []) for a in train]
     ours = fit_params(histories)
     growths = [replay(r, [], ours).growth_deg_per_day for r, _ in histories]
     ours = fleet_growth_prior(growths, ours)
@@ -406,6 +429,9 @@ def score_rows(rows: dict, names: list[str], keys: list) -> None:
     print(head)
     print("-" * len(head))
     for key in keys:
+        if not rows[names[0]][key]:
+            print(f"{key!s:>8} | no forecasts scored")
+            continue
         scores = [score(rows[n][key]) for n in names]
         cells = " | ".join(f"{mae:>11.1f} {cov:>4.0%}" for mae, cov, _, _ in scores)
         ratios = " ".join(f"{scores[0][0] / sc[0]:>12.2f}" for sc in scores[1:])
@@ -414,24 +440,27 @@ def score_rows(rows: dict, names: list[str], keys: list) -> None:
         print(f"{label:>8} | {cells} | {ratios}   (n = {n_points})")
 
 
-def run_phm(args, est) -> None:
-    rng = np.random.default_rng(args.seed)
-    curves = phm_curves()
-    axes = [(c, phm_axis(cut, w, rng)) for _, c, cut, w in curves for _ in range(args.reps)]
+def run_real(axes: list[tuple[str, SimAxis]], groups: list[str], est, title: str) -> None:
+    """Leave one group out over real curves read as axes (``axes``: (group, axis), several
+    noise draws per curve): fit on the other groups' axes, score the held-out group's crossing
+    axes at the horizons and at every reading from the 3rd on ("all"), print the table."""
     names = ["ours", "today", "LS10"]
     keys = [*HORIZONS_DAYS, "all"]
     rows = {n: {k: [] for k in keys} for n in names}
-    for held_out in ("c1", "c4", "c6"):
-        ours_p, today_p = fit_both([a for c, a in axes if c != held_out], est)
+    for held_out in groups:
+        ours_p, today_p = fit_both([a for g, a in axes if g != held_out], est)
         print(
             f"held out {held_out}: q ours {ours_p.q_deg2_per_day3:.2e}, today "
             f"{today_p.q_deg2_per_day3:.2e}; growth prior {ours_p.growth_prior_deg_per_day:.2e}"
             f" ± {ours_p.growth_prior_sigma_deg_per_day:.2e} deg/day; {accel_label(ours_p)}"
         )
-        for c, axis in axes:
-            if c != held_out:
+        for g, axis in axes:
+            if g != held_out or axis.t_cross_day is None or len(axis.readings) < 3:
                 continue
-            points = {h: axis.t_cross_day - h for h in HORIZONS_DAYS}
+            third = axis.readings[2].t_day
+            points = {
+                h: axis.t_cross_day - h for h in HORIZONS_DAYS if axis.t_cross_day - h >= third
+            }
             every = [r.t_day for r in axis.readings[2:] if r.t_day < axis.t_cross_day]
             as_ofs = list(points.values()) + every
             dues = {
@@ -442,8 +471,75 @@ def run_phm(args, est) -> None:
                 for n in ("ours", "today"):
                     rows[n][key].append((axis.t_cross_day, dues[n][when], when))
                 rows["LS10"][key].append((axis.t_cross_day, ls_due(axis, when), when))
-    print(f"\nPHM 2010 real wear curves: 9 flutes x {args.reps} noise draws, seed {args.seed}")
+    print(f"\n{title}")
     score_rows(rows, names, keys)
+
+
+def run_phm(args, est) -> None:
+    rng = np.random.default_rng(args.seed)
+    curves = phm_curves()
+    axes = [(c, phm_axis(cut, w, rng)) for _, c, cut, w in curves for _ in range(args.reps)]
+    title = f"PHM 2010 real wear curves: 9 flutes x {args.reps} noise draws, seed {args.seed}"
+    run_real(axes, ["c1", "c4", "c6"], est, title)
+
+
+def mill_curves() -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+    """(name, condition, cutting time min, VB mm) of the milling cases with >= 3 measured VB,
+    in case order; a missing VB (not measured after that run) is skipped."""
+    by_case: dict[int, list[dict]] = {}
+    with open(MILL_DIR / "mill_labels.csv", newline="") as fh:
+        for row in csv.DictReader(fh):
+            if row["VB"] != "":
+                by_case.setdefault(int(row["case"]), []).append(row)
+    curves = []
+    for case in sorted(by_case):
+        rows = sorted(by_case[case], key=lambda r: float(r["time"]))
+        if len(rows) < 3:
+            continue
+        condition = f"doc{rows[0]['DOC']}_feed{rows[0]['feed']}_mat{rows[0]['material']}"
+        t_min = np.array([float(r["time"]) for r in rows])
+        vb_mm = np.array([float(r["VB"]) for r in rows])
+        curves.append((f"case_{case}", condition, t_min, vb_mm))
+    return curves
+
+
+def mill_axis(t_min: np.ndarray, vb_mm: np.ndarray, rng: np.random.Generator) -> SimAxis:
+    """A milling case read as an axis (see the module docstring): a reading at each measured VB
+    with method noise; t_cross interpolated between the measurements around the first one at or
+    above the limit (None if none is)."""
+    deg = vb_mm * (LIMIT_DEG / MILL_VB_LIMIT_MM)
+    days = MILL_DAYS_PER_MIN * t_min
+    t_cross = None
+    above = np.flatnonzero(deg >= LIMIT_DEG)
+    if above.size:
+        i = int(above[0])
+        t_cross = float(days[0])
+        if i > 0:
+            frac = (LIMIT_DEG - deg[i - 1]) / (deg[i] - deg[i - 1])
+            t_cross = float(days[i - 1] + frac * (days[i] - days[i - 1]))
+    methods = list(METHOD_P)
+    probs = np.array([METHOD_P[m] for m in methods])
+    readings = []
+    for t, level in zip(days, deg, strict=True):
+        method = methods[rng.choice(len(methods), p=probs)]
+        sigma = DEFAULT_PARAMS.method_sigma_deg[method]
+        z = max(float(level) + rng.normal(0.0, sigma), 0.0)
+        readings.append(Reading(float(t), z, method, None))
+    return SimAxis(readings, t_cross, None, [float(v) for v in deg])
+
+
+def run_mill(args, est) -> None:
+    rng = np.random.default_rng(args.seed)
+    curves = mill_curves()
+    axes = [(c, mill_axis(t, vb, rng)) for _, c, t, vb in curves for _ in range(args.reps)]
+    groups = list(dict.fromkeys(c for _, c, _, _ in curves))
+    n_cross = sum(1 for _, c, t, vb in curves if np.any(vb >= MILL_VB_LIMIT_MM))
+    title = (
+        f"NASA milling real wear curves: {len(curves)} cases ({n_cross} reach VB "
+        f"{MILL_VB_LIMIT_MM:g} mm) x {args.reps} noise draws, {len(groups)} conditions, "
+        f"seed {args.seed}"
+    )
+    run_real(axes, groups, est, title)
 
 
 def run_sim(args, est) -> None:
@@ -494,11 +590,23 @@ def run_sim(args, est) -> None:
 
 
 def main() -> None:
+    global ACCEL_FIT, PROFILE, OUR_FORECAST, GROWTH_TO_LIMIT, MILL_VB_LIMIT_MM
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller fleets, 3 noise draws")
     parser.add_argument("--seed", type=int, default=2024)
-    parser.add_argument("--data", choices=("sim", "phm", "both"), default="both")
-    parser.add_argument("--reps", type=int, default=None, help="noise draws per PHM curve")
+    parser.add_argument(
+        "--data",
+        choices=("sim", "phm", "mill", "both", "all"),
+        default="both",
+        help="both: sim and phm; all: sim, phm and mill",
+    )
+    parser.add_argument("--reps", type=int, default=None, help="noise draws per real curve")
+    parser.add_argument(
+        "--mill-vb-limit",
+        type=float,
+        default=MILL_VB_LIMIT_MM,
+        help="milling: the flank wear VB (mm) read as the 0.005 deg limit",
+    )
     parser.add_argument(
         "--accel",
         choices=("fit", "default"),
@@ -526,7 +634,7 @@ def main() -> None:
     )
     parser.add_argument("--mc-seed", type=int, default=0, help="the Monte Carlo's seed")
     args = parser.parse_args()
-    global ACCEL_FIT, PROFILE, OUR_FORECAST, GROWTH_TO_LIMIT
+    MILL_VB_LIMIT_MM = args.mill_vb_limit
     if args.forecast == "mc":
         OUR_FORECAST = functools.partial(forecast, method="mc", seed=args.mc_seed)
         tuning.forecast = OUR_FORECAST  # fit_accel_model's crossing forecasts too
@@ -539,11 +647,14 @@ def main() -> None:
         args.reps = 3 if args.quick else 10
     started = time.perf_counter()
     est = today_estimation()
-    if args.data in ("sim", "both"):
+    if args.data in ("sim", "both", "all"):
         run_sim(args, est)
-    if args.data in ("phm", "both"):
+    if args.data in ("phm", "both", "all"):
         print()
         run_phm(args, est)
+    if args.data in ("mill", "all"):
+        print()
+        run_mill(args, est)
     print(
         "\nMAE = median absolute error of P50 (days); cov = share with t_cross in [P10, P90]; a "
         "missing due date counts as P50 = as_of + 5 years and not covered; ratios: ours / other.",

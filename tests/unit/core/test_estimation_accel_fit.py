@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ from shimcast.core.estimation import (
     observed_crossings,
     replay,
 )
+from shimcast.core.estimation.tuning import _stretch_crossings
 
 LASER = "laser_interferometer"
 LIMIT = 0.005
@@ -75,8 +78,8 @@ def test_a_fleet_that_wears_faster_near_the_limit_picks_more_acceleration():
     assert fitted.fit_crossing_loss is not None
     assert fitted.accel_stationary_probability > DEFAULT_PARAMS.accel_stationary_probability
     # One candidate's settings, nothing else changed.
-    # The accelerating member won, so its band was calibrated: only narrowed, never widened.
-    assert all(0.25 <= s <= 1.0 for s in fitted.band_scale_by_lead)
+    # Its band was calibrated on the same crossings, within the clip.
+    assert all(0.25 <= s <= 3.0 for s in fitted.band_scale_by_lead)
     extra = {
         "n_fit_crossings": 6,
         "fit_crossing_loss": fitted.fit_crossing_loss,
@@ -109,11 +112,14 @@ def test_a_fleet_of_steady_wear_keeps_the_steady_model():
     fitted = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 6)
     assert fitted.n_fit_crossings == 6
     assert fitted.accel_enter_probability == 0.0
-    # No evidence for the accelerating member: the band stays as the paths give it, even when
-    # the params came in with a calibrated one.
+    # The steady model's band is calibrated on the fleet's crossings as any chosen model's is,
+    # from its own forecasts: a band the params came in with does not carry over.
     narrowed = DEFAULT_PARAMS.with_updates(band_scale_by_lead=(0.5, 0.5, 0.5))
     again = fit_accel_model(fleet, narrowed, [LIMIT] * 6, band_min_points=1)
-    assert again.band_scale_by_lead == (1.0, 1.0, 1.0)
+    fresh = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 6, band_min_points=1)
+    assert again.band_scale_by_lead == fresh.band_scale_by_lead
+    assert again.band_scale_by_lead != (0.5, 0.5, 0.5)
+    assert all(0.25 <= s <= 3.0 for s in again.band_scale_by_lead)
 
 
 def test_band_scales_put_the_share_of_each_lead_buckets_crossings_inside_the_band():
@@ -123,10 +129,41 @@ def test_band_scales_put_the_share_of_each_lead_buckets_crossings_inside_the_ban
     rows.append([(1, 40.0, 20.0, 30.0, 50.0), (1, 50.0, 20.0, 30.0, None)])
     rows.append([(2, 5.0, 1.0, None, 9.0), (2, 100.0, 50.0, 90.0, 130.0)])
     assert band_scales_for(rows, 0.5, min_points=2) == pytest.approx((0.6, 0.25, 0.25))
-    # Clipped to 1: a band too narrow for the share is left, not widened.
-    assert band_scales_for(rows, 1.0, min_points=2) == pytest.approx((1.0, 0.5, 1.0))
+    # A band too narrow for the share is widened, up to 3 times its width.
+    assert band_scales_for(rows, 1.0, min_points=2) == pytest.approx((2.0, 0.5, 3.0))
     # Too few crossings in a bucket: its band stays.
     assert band_scales_for(rows, 0.5, min_points=3) == pytest.approx((0.6, 1.0, 1.0))
+
+
+def test_band_scales_count_an_uncertain_crossing_by_its_chance_of_lying_inside():
+    # Twenty crossings found exactly at P50, each with sigma_t = 1 day, band P50 -/+ 2 days.
+    # Taken as exact they need no band (scale 0 -> the floor 0.25); with their sigma the band
+    # must hold 85 % of N(0, 1): 2 s = z(0.925) = 1.4395, s = 0.7198.
+    exact = [[(0, 10.0, 8.0, 10.0, 12.0)] * 20]
+    uncertain = [[(0, 10.0, 8.0, 10.0, 12.0, 1.0)] * 20]
+    assert band_scales_for(exact, 0.85, min_points=2)[0] == pytest.approx(0.25)
+    assert band_scales_for(uncertain, 0.85, min_points=2)[0] == pytest.approx(0.7198, abs=1e-4)
+    # sigma_t = 0 in the sixth field is the exact case.
+    zero = [[(0, 10.0, 8.0, 10.0, 12.0, 0.0)] * 20]
+    assert band_scales_for(zero, 0.85, min_points=2) == band_scales_for(exact, 0.85, min_points=2)
+    # So uncertain that even the widest band (3 times the paths') holds less: the widest.
+    vague = [[(0, 10.0, 8.0, 10.0, 12.0, 50.0)] * 20]
+    assert band_scales_for(vague, 0.85, min_points=2)[0] == 3.0
+
+
+def test_observed_crossing_sigma_is_the_smoothed_level_sigma_over_its_slope():
+    # The delta method at the crossing: sigma_t = sigma_b(t_c) / (db/dt).
+    h = SimpleNamespace(
+        t_day=np.array([0.0, 10.0, 20.0, 30.0]),
+        smoothed_deg=np.array([0.0040, 0.0046, 0.0052, 0.0058]),
+        smoothed_sigma_deg=np.array([1e-4, 1e-4, 2e-4, 2e-4]),
+        adjustment_t_day=[],
+    )
+    _, crossings = _stretch_crossings(h, LIMIT)
+    (c,) = crossings
+    frac = (LIMIT - 0.0046) / 0.0006  # two thirds of the way from day 10 to day 20
+    assert c.t_day == pytest.approx(10.0 + 10.0 * frac)
+    assert c.sigma_day == pytest.approx((1e-4 + frac * 1e-4) / (0.0006 / 10.0))
 
 
 def test_band_scale_of_the_p50_lead_bucket_moves_p10_and_p90_about_p50():
@@ -149,3 +186,12 @@ def test_band_scale_of_the_p50_lead_bucket_moves_p10_and_p90_about_p50():
         state, DEFAULT_PARAMS.with_updates(band_scale_by_lead=(0.5, 0.5, 1)), LIMIT, 300.0
     )
     assert (other.due_p10_day, other.due_p90_day) == (one.due_p10_day, one.due_p90_day)
+    # Widened: P90 moves out by the factor, P10 by the factor too but never before as_of.
+    wide = forecast(state, DEFAULT_PARAMS.with_updates(band_scale_by_lead=(1, 1, 3)), LIMIT, 300.0)
+    assert wide.due_p90_day == pytest.approx(
+        one.due_p50_day + 3.0 * (one.due_p90_day - one.due_p50_day)
+    )
+    assert wide.due_p10_day == pytest.approx(
+        max(one.due_p50_day - 3.0 * (one.due_p50_day - one.due_p10_day), 300.0)
+    )
+    assert wide.due_p10_day >= 300.0

@@ -175,7 +175,7 @@ def test_a_fleet_with_similar_lives_keeps_the_table():
     assert any(s > 0 for _, s in table[5:8])
     # None from 0.8 of the limit on (GROWTH_TO_LIMIT_MAX_FRACTION).
     assert table[8] == table[9] == (0.0, 0.0)
-    assert all(0.25 <= s <= 1.0 for s in fitted.band_scale_by_lead)
+    assert all(0.25 <= s <= 3.0 for s in fitted.band_scale_by_lead)
     assert FilterParams.from_dict(fitted.to_dict()) == fitted
     without = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 8, growth_to_limit=False)
     assert without.growth_to_limit_deg_per_day == ()

@@ -22,17 +22,16 @@ next to each bound.
 
 from __future__ import annotations
 
-import csv
+import importlib.util
 import math
+import sys
 from functools import cache
 from pathlib import Path
 
 import numpy as np
 
 from shimcast.core.estimation import (
-    DEFAULT_PARAMS,
     FilterParams,
-    Reading,
     axis_status,
     fit_accel_model,
     fit_params,
@@ -42,49 +41,39 @@ from shimcast.core.estimation import (
     update,
 )
 
-PHM_DIR = Path(__file__).resolve().parents[3] / "bench" / "data" / "phm2010"
 CUTTERS = ("c1", "c4", "c6")
-LIMIT_DEG = 0.005
-UM_PER_DEG = 30000.0
-DAYS_PER_CUT = 2.0
-CUTS_PER_READING = 5
 N_DRAWS = 5
-# The method mix of bench/forecast_accuracy.py (METHOD_P).
-METHOD_P = {
-    "reversal_probe": 0.40,
-    "dial_indicator": 0.20,
-    "ballbar": 0.15,
-    "iso230_2": 0.10,
-    "rotary_calibrator": 0.08,
-    "laser_interferometer": 0.07,
-}
+
+
+def _load_bench():
+    """bench/forecast_accuracy.py, whose PHM reader (phm_curves, phm_axis: the curves, the
+    method mix, the noise) is the one definition of how a flute becomes an axis."""
+    path = Path(__file__).resolve().parents[3] / "bench" / "forecast_accuracy.py"
+    spec = importlib.util.spec_from_file_location("forecast_accuracy", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("forecast_accuracy", module)
+    spec.loader.exec_module(module)
+    return module
+
+
+bench = _load_bench()
+LIMIT_DEG = bench.LIMIT_DEG
+_CURVES = {(c, int(name[-1])): (cut, wear) for name, c, cut, wear in bench.phm_curves()}
 
 
 @cache
 def _curve(cutter: str, flute: int) -> tuple[np.ndarray, np.ndarray, float]:
     """(day of each cut, true level deg, true crossing day) of one flute."""
-    with open(PHM_DIR / f"{cutter}_wear.csv", newline="") as fh:
-        rows = list(csv.reader(fh))[1:]
-    cut = np.array([float(r[0]) for r in rows])
-    deg = np.array([float(r[flute]) for r in rows]) / UM_PER_DEG
-    i = int(np.argmax(deg >= LIMIT_DEG))
-    frac = (LIMIT_DEG - deg[i - 1]) / (deg[i] - deg[i - 1])
-    t_cross = DAYS_PER_CUT * (cut[i - 1] + frac * (cut[i] - cut[i - 1]))
-    return DAYS_PER_CUT * cut, deg, float(t_cross)
+    cut, wear = _CURVES[(cutter, flute)]
+    axis = bench.phm_axis(cut, wear, np.random.default_rng(0))
+    return bench.PHM_DAYS_PER_CUT * cut, wear / bench.PHM_UM_PER_DEG, axis.t_cross_day
 
 
-def _readings(cutter: str, flute: int, seed: int, reading_cls=Reading) -> list[tuple]:
-    """(reading, true level) every 5th cut with one seeded noise draw."""
-    days, deg, _ = _curve(cutter, flute)
-    rng = np.random.default_rng(seed)
-    methods = list(METHOD_P)
-    probs = np.array([METHOD_P[m] for m in methods])
-    out = []
-    for k in range(CUTS_PER_READING - 1, len(days), CUTS_PER_READING):
-        method = methods[rng.choice(len(methods), p=probs)]
-        z = max(float(deg[k]) + rng.normal(0.0, DEFAULT_PARAMS.method_sigma_deg[method]), 0.0)
-        out.append((reading_cls(float(days[k]), z, method, None), float(deg[k])))
-    return out
+def _readings(cutter: str, flute: int, seed: int) -> list[tuple]:
+    """(reading, true level) every 5th cut with one seeded noise draw (bench.phm_axis)."""
+    cut, wear = _CURVES[(cutter, flute)]
+    axis = bench.phm_axis(cut, wear, np.random.default_rng(seed))
+    return list(zip(axis.readings, axis.truth_deg, strict=True))
 
 
 def _seed(cutter: str, flute: int, draw: int) -> int:
@@ -112,7 +101,7 @@ def _fitted(held_out: str) -> FilterParams:
     return fitted_params(held_out)
 
 
-def replays(params_for=_fitted, up=update, fc=forecast, reading_cls=Reading) -> list[dict]:
+def replays(params_for=_fitted, up=update, fc=forecast) -> list[dict]:
     """Per flute and draw (1..N_DRAWS): the forecast 30 days before the crossing, and from the
     3rd reading on before the crossing each (true level, forecast, readings so far)."""
     out = []
@@ -122,7 +111,7 @@ def replays(params_for=_fitted, up=update, fc=forecast, reading_cls=Reading) -> 
             t_cross = _curve(cutter, flute)[2]
             for draw in range(1, N_DRAWS + 1):
                 state, at_30, steps = None, None, []
-                draws = _readings(cutter, flute, _seed(cutter, flute, draw), reading_cls)
+                draws = _readings(cutter, flute, _seed(cutter, flute, draw))
                 for n, (reading, truth) in enumerate(draws, start=1):
                     if at_30 is None and reading.t_day > t_cross - 30.0:
                         at_30 = fc(state, params, LIMIT_DEG, t_cross - 30.0)

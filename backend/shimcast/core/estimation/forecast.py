@@ -410,12 +410,13 @@ def lead_bucket(lead_days: float) -> int:
 
 
 def _scaled_band(p10: float, p50: float, p90: float, scales: tuple[float, ...]):
-    """P10/P90 (days after as_of) moved towards P50 by s, the scale of P50's lead bucket:
-    P10' = P50 - s (P50 - P10), P90' = P50 + s (P90 - P50); s = 1 leaves them."""
+    """P10/P90 (days after as_of) moved about P50 by s, the scale of P50's lead bucket:
+    P10' = max(P50 - s (P50 - P10), 0), P90' = P50 + s (P90 - P50); s = 1 leaves them, s < 1
+    narrows, s > 1 widens (a P10 before as_of is as_of: a crossing cannot be in the past)."""
     s = scales[lead_bucket(p50)]
     if s == 1.0:
         return p10, p90
-    return p50 - s * (p50 - p10), p50 + s * (p90 - p50)
+    return max(p50 - s * (p50 - p10), 0.0), p50 + s * (p90 - p50)
 
 
 def _mixture_models(
@@ -475,7 +476,7 @@ def forecast(
     Backlash already above the limit: P10 = P50 = as_of (due now); P90 from the paths that start
     below the limit (None if a tenth of them never cross within a year).
     P90 alone beyond the horizon is reported as None with P10/P50 set.
-    P10 and P90 are then moved towards P50 by ``params.band_scale_by_lead`` (1 unless
+    P10 and P90 are then moved about P50 by ``params.band_scale_by_lead`` (1 unless
     calibrated on the fleet's crossings by ``fit_accel_model``; :func:`_scaled_band`).
     ``method``: "analytic" (closed-form first-passage CDF, :func:`_analytic_quantiles`) or "mc"
     (the Monte Carlo reference with ``n_paths`` paths and ``seed``; both unused otherwise).

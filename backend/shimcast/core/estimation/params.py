@@ -68,11 +68,12 @@ class FilterParams:
         the two-model chain (steady -> accelerating, back); enter 0 switches the model off.
         :func:`shimcast.core.estimation.tuning.fit_accel_model` chooses these four from the
         fleet's own limit crossings (n_fit_crossings, fit_crossing_loss record the fit).
-    band_scale_by_lead: the forecast's P10 and P90 are moved towards its P50 by these factors,
+    band_scale_by_lead: the forecast's P10 and P90 are moved about its P50 by these factors,
         one per bucket of the P50's lead (P50 - as_of below 20 days, 20-60, 60 and more; see
         :data:`shimcast.core.estimation.forecast.BAND_LEAD_EDGES_DAYS`); 1 (the paths' own
-        quantiles) unless fit_accel_model chose the accelerating member and calibrated them on
-        the same crossings (each at most 1: it only narrows a band that was too wide).
+        quantiles) until fit_accel_model calibrates them on the fleet's crossings (0.25-3:
+        below 1 a band the crossings showed too wide is narrowed, above 1 one too narrow is
+        widened).
     growth_to_limit_deg_per_day: the fleet's growth to the limit by level, one (mean, sd) in
         deg/day per bucket of the level's fraction of the limit (b / limit in [i/10, (i+1)/10)):
         the mean growth G = (limit - b) / (t_c - t) its axes needed from such a level to their

@@ -18,10 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.special import ndtr
 
 from .forecast import BAND_LEAD_EDGES_DAYS, forecast, lead_bucket
 from .kalman import (
     Adjustment,
+    AxisHistory,
     Reading,
     apply_adjustment,
     history,
@@ -132,18 +134,30 @@ FIT_FORECAST_PATHS = 1000
 MISSING_DUE_DAYS = 5 * 365.0
 BOOTSTRAP_RESAMPLES = 400
 BOOTSTRAP_CONFIDENCE = 0.9
-BAND_COVERAGE = 0.85  # share of training crossings inside [P10, P90]; 0.8 left 68 % at 10 d
+BAND_COVERAGE = 0.80  # share of the training crossings inside [P10, P90], P10-P90's nominal
 BAND_SCALE_MIN = 0.25
+BAND_SCALE_MAX = 3.0
 BAND_MIN_POINTS = 10  # fewer crossings in a P50-lead bucket: its band stays as the paths give it
 
 
-def _stretch_crossings(h, limit_deg: float) -> tuple[np.ndarray, list[tuple[int, float]]]:
-    """(stretch index of each reading, [(stretch, t_c)]): the first time the smoothed level of
-    ``h`` reaches ``limit_deg`` in each stretch between shim changes, linear between the last
+@dataclass(frozen=True)
+class _Crossing:
+    """A limit crossing of the smoothed level: its stretch (between shim changes), day, and
+    the day's own uncertainty (delta method: sigma_t = sigma_b(t_c) / (db/dt), the smoothed
+    level's sigma at the crossing over the smoothed level's slope there)."""
+
+    stretch: int
+    t_day: float
+    sigma_day: float
+
+
+def _stretch_crossings(h, limit_deg: float) -> tuple[np.ndarray, list[_Crossing]]:
+    """(stretch index of each reading, crossings): the first time the smoothed level of ``h``
+    reaches ``limit_deg`` in each stretch between shim changes, linear between the last
     smoothed value below the limit and the first at or above it."""
     adj = np.sort(np.asarray(h.adjustment_t_day, dtype=float))
     stretch = np.searchsorted(adj, h.t_day, side="right")
-    out: list[tuple[int, float]] = []
+    out: list[_Crossing] = []
     seen: set[int] = set()
     level = h.smoothed_deg
     for i in range(1, len(level)):
@@ -152,8 +166,17 @@ def _stretch_crossings(h, limit_deg: float) -> tuple[np.ndarray, list[tuple[int,
         if not level[i - 1] < limit_deg <= level[i]:
             continue
         seen.add(int(stretch[i]))
-        frac = (limit_deg - level[i - 1]) / (level[i] - level[i - 1])
-        out.append((int(stretch[i]), float(h.t_day[i - 1] + frac * (h.t_day[i] - h.t_day[i - 1]))))
+        rise_deg = level[i] - level[i - 1]
+        dt_day = h.t_day[i] - h.t_day[i - 1]
+        frac = (limit_deg - level[i - 1]) / rise_deg
+        sigma_deg = (1.0 - frac) * h.smoothed_sigma_deg[i - 1] + frac * h.smoothed_sigma_deg[i]
+        out.append(
+            _Crossing(
+                int(stretch[i]),
+                float(h.t_day[i - 1] + frac * dt_day),
+                float(sigma_deg * dt_day / rise_deg),
+            )
+        )
     return stretch, out
 
 
@@ -167,7 +190,7 @@ def observed_crossings(
     between shim changes: linear interpolation between the last smoothed value below the limit
     and the first at or above it."""
     _, crossings = _stretch_crossings(history(readings, adjustments, params), limit_deg)
-    return [t for _, t in crossings]
+    return [c.t_day for c in crossings]
 
 
 def growth_to_limit_samples(
@@ -180,24 +203,32 @@ def growth_to_limit_samples(
     (b_i / limit, (limit - b_i) / (t_c - t_i)) for every reading i before the observed crossing
     t_c of its stretch, b_i its smoothed 20 °C level: the mean growth the axis needed from that
     level to its limit (what :func:`.prior.growth_to_limit_table` tabulates)."""
-    h = history(readings, adjustments, params)
+    crossings, samples = _crossings_and_samples(history(readings, adjustments, params), limit_deg)
+    return [c.t_day for c in crossings], samples
+
+
+def _crossings_and_samples(
+    h: AxisHistory, limit_deg: float
+) -> tuple[list[_Crossing], list[tuple[float, float]]]:
+    """:func:`growth_to_limit_samples` on a smoothed history, with the crossings' sigmas."""
     stretch, crossings = _stretch_crossings(h, limit_deg)
     samples = []
-    for s, t_c in crossings:
+    for c in crossings:
         for t, b, st in zip(h.t_day, h.smoothed_deg, stretch, strict=True):
-            if st == s and t < t_c and b < limit_deg:
-                samples.append((float(b / limit_deg), float((limit_deg - b) / (t_c - t))))
-    return [t for _, t in crossings], samples
+            if st == c.stretch and t < c.t_day and b < limit_deg:
+                samples.append((float(b / limit_deg), float((limit_deg - b) / (c.t_day - t))))
+    return crossings, samples
 
 
 @dataclass(frozen=True)
 class _CrossingAxis:
     """An axis with observed crossings: its events, limit, forecast points (as_of, t_cross,
-    horizon index), growth-to-limit samples and its index in the histories."""
+    horizon index, t_cross's sigma in days), growth-to-limit samples and its index in the
+    histories."""
 
     events: list
     limit_deg: float
-    points: list[tuple[float, float, int]]
+    points: list[tuple[float, float, int, float]]
     samples: list[tuple[float, float]]
     index: int
 
@@ -214,13 +245,13 @@ def _crossing_points(histories, params, limits_deg, horizons_days) -> list[_Cros
         third = sorted(r.t_day for r in readings)[2]
         adj_days = [a.t_day for a in adjustments]
         pts = []
-        crossings, samples = growth_to_limit_samples(readings, adjustments, params, limit)
-        for t_cross in crossings:
+        crossings, samples = _crossings_and_samples(history(readings, adjustments, params), limit)
+        for c in crossings:
             for k, h in enumerate(horizons_days):
-                as_of = t_cross - h
-                if as_of < third or any(as_of < t <= t_cross for t in adj_days):
+                as_of = c.t_day - h
+                if as_of < third or any(as_of < t <= c.t_day for t in adj_days):
                     continue
-                pts.append((as_of, t_cross, k))
+                pts.append((as_of, c.t_day, k, c.sigma_day))
         if pts:
             points.append(
                 _CrossingAxis(
@@ -234,8 +265,8 @@ def crossing_forecasts(
     points: Sequence[_CrossingAxis], params: FilterParams | Sequence[FilterParams]
 ) -> list[list[tuple]]:
     """Per axis: (horizon index, t_cross - as_of, P10, P50, P90 as days after as_of, None when
-    missing) of the forecast made at each point, from one replay of the axis (``params`` one
-    for all or one per axis)."""
+    missing, t_cross's sigma in days) of the forecast made at each point, from one replay of
+    the axis (``params`` one for all or one per axis)."""
     out = []
     for j, axis in enumerate(points):
         p = params if isinstance(params, FilterParams) else params[j]
@@ -243,7 +274,7 @@ def crossing_forecasts(
         state = None
         i = 0
         rows = []
-        for as_of, t_cross, k in axis.points:
+        for as_of, t_cross, k, t_cross_sigma in axis.points:
             while i < len(events) and events[i].t_day <= as_of:
                 e = events[i]
                 if isinstance(e, Adjustment):
@@ -260,7 +291,14 @@ def crossing_forecasts(
                 n_paths=FIT_FORECAST_PATHS,
             )
             due = (None, None, None) if f is None else (f.due_p10_day, f.due_p50_day, f.due_p90_day)
-            rows.append((k, t_cross - as_of, *(None if d is None else d - as_of for d in due)))
+            rows.append(
+                (
+                    k,
+                    t_cross - as_of,
+                    *(None if d is None else d - as_of for d in due),
+                    t_cross_sigma,
+                )
+            )
         out.append(rows)
     return out
 
@@ -270,7 +308,7 @@ def crossing_loss(forecasts: Sequence[Sequence[tuple]], n_horizons: int) -> floa
     as_of + 5 years."""
     by_h: list[list[float]] = [[] for _ in range(n_horizons)]
     for axis in forecasts:
-        for k, truth, _, p50, _ in axis:
+        for k, truth, _, p50, *_ in axis:
             by_h[k].append(abs((MISSING_DUE_DAYS if p50 is None else p50) - truth))
     return float(np.mean([math.log1p(float(np.median(e))) for e in by_h if e]))
 
@@ -280,33 +318,64 @@ def band_scales_for(
     coverage: float = BAND_COVERAGE,
     min_points: int = BAND_MIN_POINTS,
 ) -> tuple[float, ...]:
-    """Per P50-lead bucket (:func:`lead_bucket`) the factor s that puts ``coverage`` of its
-    crossings inside [P50 - s (P50 - P10), P50 + s (P90 - P50)] (split conformal on the
-    crossings): the ``coverage`` quantile of each crossing's needed scale r = (t - P50)/(P90 - P50)
-    above P50, (P50 - t)/(P50 - P10) below (0 with P90 missing above, inf without P50, counted
-    in the last bucket), clipped to [BAND_SCALE_MIN, 1] so a band is only narrowed, never
-    widened; 1 for a bucket with fewer than ``min_points`` crossings."""
-    needed: list[list[float]] = [[] for _ in range(len(BAND_LEAD_EDGES_DAYS) + 1)]
+    """Per P50-lead bucket (:func:`lead_bucket`) the smallest factor s in [BAND_SCALE_MIN,
+    BAND_SCALE_MAX] whose band [P50 - s (P50 - P10), P50 + s (P90 - P50)] holds ``coverage`` of
+    its crossings (split conformal on the crossings: s < 1 narrows a band the crossings show too
+    wide, s > 1 widens one they show too narrow); 1 for a bucket with fewer than ``min_points``
+    crossings; BAND_SCALE_MAX when even that holds less.
+
+    A crossing found in the readings is itself uncertain: with its sigma sigma_t (a row's 6th
+    field, 0 when absent) it counts by the probability that the true crossing lies in the band,
+    Phi((P50 + s (P90 - P50) - t) / sigma_t) - Phi((P50 - s (P50 - P10) - t) / sigma_t); with
+    sigma_t = 0 that is 0 or 1 and s is the ``coverage`` quantile of each crossing's needed
+    scale. A missing P90 is an unbounded upper side; a missing P50 is never covered (counted in
+    the last bucket)."""
+    n_buckets = len(BAND_LEAD_EDGES_DAYS) + 1
+    rows: list[list[tuple[float, float, float, float]]] = [[] for _ in range(n_buckets)]
+    n_missing = 0
     for axis in forecasts:
-        for _, truth, p10, p50, p90 in axis:
+        for _, truth, p10, p50, p90, *sigma in axis:
             if p50 is None:
-                needed[-1].append(math.inf)
+                n_missing += 1
                 continue
-            if truth < p50:
-                r = (p50 - truth) / (p50 - p10) if p50 > p10 else math.inf
-            elif p90 is None:
-                r = 0.0  # P90 beyond the horizon stays so: covered at any scale
-            else:
-                r = (truth - p50) / (p90 - p50) if p90 > p50 else math.inf
-            needed[lead_bucket(p50)].append(r)
+            below = p50 - p10 if p10 is not None else 0.0
+            above = math.inf if p90 is None else p90 - p50
+            rows[lead_bucket(p50)].append((truth - p50, below, above, sigma[0] if sigma else 0.0))
     scales = []
-    for r in needed:
-        if len(r) < min_points:
+    for bucket, r in enumerate(rows):
+        n_never = n_missing if bucket == n_buckets - 1 else 0
+        if len(r) + n_never < min_points:
             scales.append(1.0)
             continue
-        q = float(np.quantile(np.array(r), coverage, method="inverted_cdf"))
-        scales.append(min(max(q, BAND_SCALE_MIN), 1.0))
+        scales.append(_smallest_scale_holding(np.array(r, dtype=float), n_never, coverage))
     return tuple(scales)
+
+
+def _smallest_scale_holding(rows: np.ndarray, n_never: int, coverage: float) -> float:
+    """:func:`band_scales_for` for one bucket: ``rows`` of (t - P50, P50 - P10, P90 - P50,
+    sigma_t), ``n_never`` more crossings that no band holds."""
+    offset, below, above, sigma = rows.T
+    n = len(rows) + n_never
+
+    def held(scale: float) -> float:
+        upper, lower = scale * above, -scale * below
+        with np.errstate(invalid="ignore", divide="ignore"):
+            p = np.where(
+                sigma > 0,
+                ndtr((upper - offset) / sigma) - ndtr((lower - offset) / sigma),
+                ((lower <= offset) & (offset <= upper)).astype(float),
+            )
+        return float(p.sum()) / n
+
+    if held(BAND_SCALE_MAX) < coverage:
+        return BAND_SCALE_MAX
+    lo, hi = BAND_SCALE_MIN, BAND_SCALE_MAX
+    if held(lo) >= coverage:
+        return lo
+    for _ in range(50):  # held() is nondecreasing in the scale: bisect to ~1e-15
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if held(mid) >= coverage else (mid, hi)
+    return hi
 
 
 def _bootstrap_wins(errors: Sequence[list], reference: list, n_h: int, resamples: int) -> list:
@@ -360,8 +429,8 @@ def fit_accel_model(
     :func:`.prior.growth_to_limit_table` of the smoothed levels before each crossing) is
     tried on the winner the same way, each axis forecast with the table of the other axes
     (leave one axis out), and kept only if it wins in ``confidence`` of the resamples. If
-    anything but the reference was chosen, the band is then calibrated on the same crossings
-    (:func:`band_scales_for`: per P50-lead bucket, 85 % inside [P10, P90], only narrowed).
+    The chosen model's band is then calibrated on the same crossings (:func:`band_scales_for`:
+    per P50-lead bucket, 80 % inside [P10, P90], each crossing weighted by its own uncertainty).
     The one-step likelihood that fits q cannot make these choices: a reading one interval ahead
     barely tells the models apart (on both benches it prefers the steady model), while the due
     date depends on whether wear speeds up towards the limit.
@@ -369,7 +438,7 @@ def fit_accel_model(
     stays, no table)."""
     histories = [(list(r), list(a)) for r, a in histories]
     points = _crossing_points(histories, params, limits_deg, horizons_days)
-    n_crossings = sum(len({t for _, t, _ in axis.points}) for axis in points)
+    n_crossings = sum(len({t for _, t, _, _ in axis.points}) for axis in points)
     if n_crossings < min_crossings:
         return params
     n_h = len(horizons_days)
@@ -398,10 +467,7 @@ def fit_accel_model(
             table = growth_to_limit_table(s for axis in points for s in axis.samples)
             chosen = chosen.with_updates(growth_to_limit_deg_per_day=table)
             chosen_errors, loss = table_errors, table_loss
-    # Only where the fit found evidence for a change of the steady model is the band
-    # calibrated; the steady model's band is left as the paths give it.
-    changed = best != 0 or bool(chosen.growth_to_limit_deg_per_day)
-    scales = band_scales_for(chosen_errors, min_points=band_min_points) if changed else unscaled
+    scales = band_scales_for(chosen_errors, min_points=band_min_points)
     return chosen.with_updates(
         band_scale_by_lead=scales, n_fit_crossings=n_crossings, fit_crossing_loss=loss
     )

@@ -151,7 +151,7 @@ class _Crossing:
     sigma_day: float
 
 
-def _stretch_crossings(h, limit_deg: float) -> tuple[np.ndarray, list[_Crossing]]:
+def _stretch_crossings(h: AxisHistory, limit_deg: float) -> tuple[np.ndarray, list[_Crossing]]:
     """(stretch index of each reading, crossings): the first time the smoothed level of ``h``
     reaches ``limit_deg`` in each stretch between shim changes, linear between the last
     smoothed value below the limit and the first at or above it."""

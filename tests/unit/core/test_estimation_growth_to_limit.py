@@ -41,9 +41,12 @@ def test_table_is_mean_and_sample_sd_per_bucket_and_empty_where_too_few():
     # Bucket 8: one sample only, below min_points: no prior there.
     samples = [(0.31, 1e-6), (0.35, 2e-6), (0.39, 3e-6), (0.85, 9e-6)]
     table = growth_to_limit_table(samples, min_points=3)
-    # From 0.8 of the limit on no bucket is kept, however many samples it has.
-    assert growth_to_limit_table([(0.85, 1e-6), (0.86, 2e-6)] * 5, min_points=3)[8] == (0.0, 0.0)
-    assert growth_to_limit_table([(0.75, 1e-6), (0.76, 2e-6)] * 5, min_points=3)[7][0] > 0.0
+    # Every bucket up to the limit is kept once it has enough samples.
+    assert growth_to_limit_table([(0.85, 1e-6), (0.86, 2e-6)] * 5, min_points=3)[8] == (
+        pytest.approx(1.5e-6),
+        pytest.approx(math.sqrt(0.25e-12 * 10 / 9)),
+    )
+    assert table[8] == (0.0, 0.0)
     assert len(table) == GROWTH_TO_LIMIT_BUCKETS
     assert table[3] == pytest.approx((2e-6, 1e-6))
     assert table[8] == (0.0, 0.0)
@@ -173,8 +176,8 @@ def test_a_fleet_with_similar_lives_keeps_the_table():
     table = fitted.growth_to_limit_deg_per_day
     assert len(table) == 10
     assert any(s > 0 for _, s in table[5:8])
-    # None from 0.8 of the limit on (GROWTH_TO_LIMIT_MAX_FRACTION).
-    assert table[8] == table[9] == (0.0, 0.0)
+    # Up to the limit: the fleet's end-of-life speed-up is in the top buckets' growth.
+    assert table[9][0] > table[5][0] > 0.0
     assert all(0.25 <= s <= 3.0 for s in fitted.band_scale_by_lead)
     assert FilterParams.from_dict(fitted.to_dict()) == fitted
     without = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 8, growth_to_limit=False)

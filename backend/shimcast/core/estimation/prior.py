@@ -50,11 +50,6 @@ GROWTH_TO_LIMIT_BUCKETS = 10
 """Buckets of the level's fraction of the limit, b / limit in [i/10, (i+1)/10) (the last one
 also takes b >= limit): FilterParams.growth_to_limit_deg_per_day holds one (mean, sd) each."""
 GROWTH_TO_LIMIT_MIN_POINTS = 10
-GROWTH_TO_LIMIT_MAX_FRACTION = 0.8
-"""The table stops at this fraction of the limit: above it the fleet's wear speeds up towards
-the end of life, where a mean growth to the limit pulls the steady member's growth below the
-axis's (on the real curves it cost the 30-day forecasts); there the accelerating member and the
-axis's own readings carry the forecast."""
 
 
 def level_bucket(level_deg: float, limit_deg: float) -> int:
@@ -68,18 +63,16 @@ def level_bucket(level_deg: float, limit_deg: float) -> int:
 def growth_to_limit_table(
     samples: Iterable[tuple[float, float]],
     min_points: int = GROWTH_TO_LIMIT_MIN_POINTS,
-    max_fraction: float = GROWTH_TO_LIMIT_MAX_FRACTION,
 ) -> tuple[tuple[float, float], ...]:
     """Per level bucket the mean and sample sd of the fleet's growth to the limit.
 
     ``samples``: (level fraction b_i / limit, G_i) of the fleet's readings before a crossing,
     G_i = (limit - b_i) / (t_c - t_i) (deg/day) the mean growth the axis then needed to reach
     its limit at its observed crossing t_c.  A bucket with fewer than ``min_points`` samples (or
-    no spread), and every bucket from ``max_fraction`` of the limit on, gets (0, 0): no prior
-    there."""
+    no spread) gets (0, 0): no prior there."""
     by_bucket: list[list[float]] = [[] for _ in range(GROWTH_TO_LIMIT_BUCKETS)]
     for fraction, growth in samples:
-        if fraction < max_fraction and math.isfinite(fraction) and math.isfinite(growth):
+        if math.isfinite(fraction) and math.isfinite(growth):
             by_bucket[level_bucket(fraction, 1.0)].append(float(growth))
     table = []
     for g in by_bucket:

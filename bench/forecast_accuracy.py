@@ -354,22 +354,24 @@ def phm_curves() -> list[tuple[str, str, np.ndarray, np.ndarray]]:
     return curves
 
 
+def real_reading(t_day: float, level_deg: float, rng: np.random.Generator) -> Reading:
+    """A real curve's true level read by a method drawn from METHOD_P, with the filter's
+    default sigma for that method as its noise (clipped at 0), no temperature."""
+    methods = list(METHOD_P)
+    method = methods[rng.choice(len(methods), p=np.array([METHOD_P[m] for m in methods]))]
+    z = max(float(level_deg) + rng.normal(0.0, DEFAULT_PARAMS.method_sigma_deg[method]), 0.0)
+    return Reading(float(t_day), z, method, None)
+
+
 def phm_axis(cut: np.ndarray, wear_um: np.ndarray, rng: np.random.Generator) -> SimAxis:
     """A PHM flute read as an axis (see the module docstring); t_cross interpolated."""
     deg = wear_um / PHM_UM_PER_DEG
     i = int(np.argmax(deg >= LIMIT_DEG))
     frac = (LIMIT_DEG - deg[i - 1]) / (deg[i] - deg[i - 1])
     t_cross = PHM_DAYS_PER_CUT * (cut[i - 1] + frac * (cut[i] - cut[i - 1]))
-    methods = list(METHOD_P)
-    probs = np.array([METHOD_P[m] for m in methods])
-    readings, truth = [], []
-    for k in range(PHM_CUTS_PER_READING - 1, len(cut), PHM_CUTS_PER_READING):
-        method = methods[rng.choice(len(methods), p=probs)]
-        sigma = DEFAULT_PARAMS.method_sigma_deg[method]
-        z = max(float(deg[k]) + rng.normal(0.0, sigma), 0.0)
-        readings.append(Reading(PHM_DAYS_PER_CUT * float(cut[k]), z, method, None))
-        truth.append(float(deg[k]))
-    return SimAxis(readings, float(t_cross), None, truth)
+    kept = range(PHM_CUTS_PER_READING - 1, len(cut), PHM_CUTS_PER_READING)
+    readings = [real_reading(PHM_DAYS_PER_CUT * float(cut[k]), deg[k], rng) for k in kept]
+    return SimAxis(readings, float(t_cross), None, [float(deg[k]) for k in kept])
 
 
 def to_today(readings, est):
@@ -517,14 +519,7 @@ def mill_axis(t_min: np.ndarray, vb_mm: np.ndarray, rng: np.random.Generator) ->
         if i > 0:
             frac = (LIMIT_DEG - deg[i - 1]) / (deg[i] - deg[i - 1])
             t_cross = float(days[i - 1] + frac * (days[i] - days[i - 1]))
-    methods = list(METHOD_P)
-    probs = np.array([METHOD_P[m] for m in methods])
-    readings = []
-    for t, level in zip(days, deg, strict=True):
-        method = methods[rng.choice(len(methods), p=probs)]
-        sigma = DEFAULT_PARAMS.method_sigma_deg[method]
-        z = max(float(level) + rng.normal(0.0, sigma), 0.0)
-        readings.append(Reading(float(t), z, method, None))
+    readings = [real_reading(t, level, rng) for t, level in zip(days, deg, strict=True)]
     return SimAxis(readings, t_cross, None, [float(v) for v in deg])
 
 

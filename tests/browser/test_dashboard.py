@@ -277,7 +277,10 @@ def test_unit_switch_scales_and_persists(tab, server):
     tab.open("/")
     row = page.locator("#fleet-body tr[data-serial='DSH-0001'][data-axis='A']")
     expected = axis["backlash_deg"] * math.pi / 180 * r_p * 1000
-    assert row.locator("td.num").first.inner_text().startswith(f"{expected:.2f} µm")
+    # format.js's rule: two decimals below 10 µm, one from 10 on (the demo's value moves
+    # with the time the demo fleet is generated, across that edge).
+    digits = 2 if abs(expected) < 10 else 1
+    assert row.locator("td.num").first.inner_text().startswith(f"{expected:.{digits}f} µm")
     tab.open("/heads/DSH-0001")
     assert "µm" in page.locator(".axis-card[data-axis=A] .big").inner_text()
     assert "µm" in page.locator("#drive tr[data-field=backlash_limit_deg]").inner_text()

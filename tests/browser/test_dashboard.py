@@ -16,10 +16,14 @@ pytestmark = pytest.mark.browser
 DOCS_SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
 
 
+def shown(value: float, label: str) -> str:
+    """A backlash as format.js shows it in arc-seconds or µm: 2 decimals below 10, 1 from 10 on."""
+    return f"{value:.2f}{label}" if abs(value) < 10 else f"{value:.1f}{label}"
+
+
 def arcsec_text(deg: float) -> str:
-    """The dashboard's default display of an angle: arc-seconds, 2 decimals below 10″."""
-    value = deg * 3600
-    return f"{value:.2f}″" if abs(value) < 10 else f"{value:.1f}″"
+    """The dashboard's default display of an angle: arc-seconds."""
+    return shown(deg * 3600, "″")
 
 
 def visible_serials(page) -> list[str]:
@@ -277,10 +281,8 @@ def test_unit_switch_scales_and_persists(tab, server):
     tab.open("/")
     row = page.locator("#fleet-body tr[data-serial='DSH-0001'][data-axis='A']")
     expected = axis["backlash_deg"] * math.pi / 180 * r_p * 1000
-    # format.js's rule: two decimals below 10 µm, one from 10 on (the demo's value moves
-    # with the time the demo fleet is generated, across that edge).
-    digits = 2 if abs(expected) < 10 else 1
-    assert row.locator("td.num").first.inner_text().startswith(f"{expected:.{digits}f} µm")
+    # The demo's value moves with the time the fleet is generated, across format.js's 10 µm edge.
+    assert row.locator("td.num").first.inner_text().startswith(shown(expected, " µm"))
     tab.open("/heads/DSH-0001")
     assert "µm" in page.locator(".axis-card[data-axis=A] .big").inner_text()
     assert "µm" in page.locator("#drive tr[data-field=backlash_limit_deg]").inner_text()

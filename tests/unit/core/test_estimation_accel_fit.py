@@ -119,6 +119,8 @@ def test_a_fleet_of_steady_wear_keeps_the_steady_model():
     fresh = fit_accel_model(fleet, DEFAULT_PARAMS, [LIMIT] * 6, band_min_points=1)
     assert again.band_scale_by_lead == fresh.band_scale_by_lead
     assert again.band_scale_by_lead != (0.5, 0.5, 0.5)
+    # Calibrated, not left as the paths give it (that was the rule for the steady model).
+    assert again.band_scale_by_lead != (1.0, 1.0, 1.0)
     assert all(0.25 <= s <= 3.0 for s in again.band_scale_by_lead)
 
 

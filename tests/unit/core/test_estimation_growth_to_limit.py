@@ -13,6 +13,7 @@ from shimcast.core.estimation import (
     Reading,
     fit_accel_model,
     forecast,
+    history,
     replay,
 )
 from shimcast.core.estimation.prior import (
@@ -83,9 +84,9 @@ def test_samples_of_a_straight_line_are_its_slope():
     rng = np.random.default_rng(11)
     t = np.arange(0.0, 800.0, 10.0)
     readings = line(rng, t, 0.001, 1e-5, 2e-5, LASER)
-    crossings, samples = growth_to_limit_samples(readings, [], DEFAULT_PARAMS, LIMIT)
-    assert crossings == [pytest.approx(400.0, abs=5.0)]
-    assert len(samples) == int((t < crossings[0]).sum())  # the readings before the crossing
+    crossings, samples = growth_to_limit_samples(history(readings, [], DEFAULT_PARAMS), LIMIT)
+    assert [c.t_day for c in crossings] == [pytest.approx(400.0, abs=5.0)]
+    assert len(samples) == int((t < crossings[0].t_day).sum())  # the readings before it
     fractions, growths = zip(*samples, strict=True)
     assert fractions[0] == pytest.approx(0.2, abs=0.02)
     assert np.median(growths) == pytest.approx(1e-5, rel=0.05)

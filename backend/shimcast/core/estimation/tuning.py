@@ -194,23 +194,12 @@ def observed_crossings(
 
 
 def growth_to_limit_samples(
-    readings: Sequence[Reading],
-    adjustments: Sequence[Adjustment],
-    params: FilterParams,
-    limit_deg: float,
-) -> tuple[list[float], list[tuple[float, float]]]:
-    """(observed crossings, samples) from one smoothing of the history: the samples are
+    h: AxisHistory, limit_deg: float
+) -> tuple[list[_Crossing], list[tuple[float, float]]]:
+    """(observed crossings, samples) from a smoothed history ``h``: the samples are
     (b_i / limit, (limit - b_i) / (t_c - t_i)) for every reading i before the observed crossing
     t_c of its stretch, b_i its smoothed 20 °C level: the mean growth the axis needed from that
     level to its limit (what :func:`.prior.growth_to_limit_table` tabulates)."""
-    crossings, samples = _crossings_and_samples(history(readings, adjustments, params), limit_deg)
-    return [c.t_day for c in crossings], samples
-
-
-def _crossings_and_samples(
-    h: AxisHistory, limit_deg: float
-) -> tuple[list[_Crossing], list[tuple[float, float]]]:
-    """:func:`growth_to_limit_samples` on a smoothed history, with the crossings' sigmas."""
     stretch, crossings = _stretch_crossings(h, limit_deg)
     samples = []
     for c in crossings:
@@ -245,7 +234,7 @@ def _crossing_points(histories, params, limits_deg, horizons_days) -> list[_Cros
         third = sorted(r.t_day for r in readings)[2]
         adj_days = [a.t_day for a in adjustments]
         pts = []
-        crossings, samples = _crossings_and_samples(history(readings, adjustments, params), limit)
+        crossings, samples = growth_to_limit_samples(history(readings, adjustments, params), limit)
         for c in crossings:
             for k, h in enumerate(horizons_days):
                 as_of = c.t_day - h

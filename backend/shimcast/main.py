@@ -48,6 +48,7 @@ from shimcast.reports.router import router as reports_router
 from shimcast.sources.router import router as sources_router
 from shimcast.transactions import TransactionRetry
 from shimcast.usage.router import calendar_router, head_calendar_router
+from shimcast.usage.router import fleet_router as fleet_usage_router
 from shimcast.usage.router import router as usage_router
 from shimcast.web import router as web_router
 
@@ -127,6 +128,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         estimates_router,
         compensation_router,
         usage_router,
+        fleet_usage_router,
         calendar_router,
         head_calendar_router,
         spares_router,

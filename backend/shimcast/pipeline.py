@@ -166,7 +166,7 @@ def store_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
     stored = measurements.add_current_batch(session, axis, batch)
     # Only the samples stored count: a retried batch adds no travel twice.
     if len(stored) and usage.fold_samples(session, axis, stored):
-        estimates.rerun_axis(session, axis)
+        estimates.rerun_for_usage(session, [axis])
     return len(stored)
 
 
@@ -175,7 +175,7 @@ def store_running(session: Session, axis: Axis, days: list[SampleUsage]) -> None
     usage days; a day opened re-runs the axis on its wear clock (as ``store_current``). No
     judgement, no commit (the connector's poll commits)."""
     if usage.fold_days(session, axis, days):
-        estimates.rerun_axis(session, axis)
+        estimates.rerun_for_usage(session, [axis])
 
 
 def add_current(session: Session, axis: Axis, batch: CurrentBatch) -> int:
@@ -253,11 +253,24 @@ def set_void(
 
 def add_usage(session: Session, axis: Axis, days: list[UsageDayIn]) -> usage.UsageStored:
     """Store usage days (upserted by date); the wear clock under every reading moves with them,
-    so the axis is re-run and judged; committed."""
-    stored = usage.upsert_days(session, axis, days)
-    _judge(session, axis, estimates.rerun_axis(session, axis))
+    so the axis is re-run (``estimates.rerun_for_usage``) and judged; committed."""
+    replaced = add_usage_groups(session, [(axis, days)])[0]
+    return usage.UsageStored(len(replaced), sum(replaced))
+
+
+def add_usage_groups(
+    session: Session, groups: list[tuple[Axis, list[UsageDayIn]]]
+) -> list[list[bool]]:
+    """``add_usage`` for many axes in one transaction (``POST /api/v1/usage``): every day
+    stored, each axis re-run once on its wear clock (``estimates.rerun_for_usage``, one pass),
+    one judgement pass; committed. Per group, aligned with its days: whether the day replaced
+    a stored one."""
+    replaced = usage.upsert_days_many(session, groups)
+    axes = list({axis.id: axis for axis, _ in groups}.values())
+    summaries = estimates.rerun_for_usage(session, axes)
+    _judge_many(session, list(zip(axes, summaries, strict=True)))
     session.commit()
-    return stored
+    return replaced
 
 
 def set_site_calendar(session: Session, site: str, body: CalendarIn) -> SiteCalendar:

@@ -240,6 +240,57 @@ def axis_events(session: Session, axis: Axis, *, void: bool = False):
     return readings_rows, adjustment_rows
 
 
+def axes_events(
+    session: Session, axes: Sequence[Axis]
+) -> dict[int, tuple[list[BacklashMeasurement], list[ShimAdjustment]]]:
+    """``axis_events`` (not void) of many axes, one query for the readings and one for the
+    adjustments, each axis's oldest first. By axis id (every axis a key)."""
+    out: dict[int, tuple[list[BacklashMeasurement], list[ShimAdjustment]]] = {
+        axis.id: ([], []) for axis in axes
+    }
+    if not out:
+        return out
+    ids = sorted(out)
+    readings = session.scalars(
+        select(BacklashMeasurement)
+        .where(BacklashMeasurement.axis_id.in_(ids), BacklashMeasurement.voided_at.is_(None))
+        .order_by(
+            BacklashMeasurement.axis_id, BacklashMeasurement.measured_at, BacklashMeasurement.id
+        )
+    )
+    for row in readings:
+        out[row.axis_id][0].append(row)
+    adjustments = session.scalars(
+        select(ShimAdjustment)
+        .where(ShimAdjustment.axis_id.in_(ids), ShimAdjustment.voided_at.is_(None))
+        .order_by(ShimAdjustment.axis_id, ShimAdjustment.performed_at, ShimAdjustment.id)
+    )
+    for adjustment in adjustments:
+        out[adjustment.axis_id][1].append(adjustment)
+    return out
+
+
+def compensation_schedules(
+    session: Session, axes: Sequence[Axis]
+) -> dict[int, tuple[Schedule, float]]:
+    """``compensation_schedule`` of many axes in one query. By axis id (every axis a key)."""
+    entries: dict[int, Schedule] = {axis.id: [] for axis in axes}
+    if entries:
+        rows = session.execute(
+            select(
+                CompensationEntry.axis_id, CompensationEntry.entered_at, CompensationEntry.value_deg
+            )
+            .where(CompensationEntry.axis_id.in_(sorted(entries)))
+            .order_by(CompensationEntry.axis_id, CompensationEntry.entered_at, CompensationEntry.id)
+        ).all()
+        for axis_id, at, value in rows:
+            entries[axis_id].append((to_day(at), value))
+    return {
+        axis.id: (entries[axis.id], 0.0 if entries[axis.id] else axis.compensated_deg)
+        for axis in axes
+    }
+
+
 def forecast_for(
     axis: Axis,
     state: estimation.AxisFilterState | None,
@@ -297,17 +348,48 @@ def axis_usage(session: Session, axis: Axis, plan: Plan | None | bool = True) ->
     rows = session.scalars(
         select(AxisUsageDay).where(AxisUsageDay.axis_id == axis.id).order_by(AxisUsageDay.date)
     ).all()
-    if not rows:
-        return None
-    days = [to_usage_day(row) for row in rows]
-    override = None if axis.wear_clock == "auto" else axis.wear_clock
-    clock = wear_clock.build_clock(days, wear_clock.choose_clock(days, override))
+    clock = usage_clock(axis, rows)
     if clock is None:
         return None
     what_if = isinstance(plan, Plan)
     if plan is True:
         plan = site_plan(session, axis)
-    return AxisUsage(clock, days, plan if isinstance(plan, Plan) else None, what_if)
+    return AxisUsage(clock[0], clock[1], plan if isinstance(plan, Plan) else None, what_if)
+
+
+def usage_clock(
+    axis: Axis, rows: Sequence[AxisUsageDay]
+) -> tuple[WearClock, list[UsageDay]] | None:
+    """The axis's wear clock from its usage rows (oldest first) and the days it was built
+    from; None on the calendar (no rows, too few days of any measure, or forced)."""
+    if not rows:
+        return None
+    days = [to_usage_day(row) for row in rows]
+    override = None if axis.wear_clock == "auto" else axis.wear_clock
+    clock = wear_clock.build_clock(days, wear_clock.choose_clock(days, override))
+    return None if clock is None else (clock, days)
+
+
+def axes_usage(session: Session, axes: Sequence[Axis]) -> dict[int, AxisUsage | None]:
+    """``axis_usage`` (with the stored plans) of many axes: their usage days in one query, the
+    head and site calendars of those on a usage clock in one query each. By axis id."""
+    rows_by_axis: dict[int, list[AxisUsageDay]] = {axis.id: [] for axis in axes}
+    if rows_by_axis:
+        query = (
+            select(AxisUsageDay)
+            .where(AxisUsageDay.axis_id.in_(sorted(rows_by_axis)))
+            .order_by(AxisUsageDay.axis_id, AxisUsageDay.date)
+        )
+        for row in session.scalars(query):
+            rows_by_axis[row.axis_id].append(row)
+    clocks = {axis.id: usage_clock(axis, rows_by_axis[axis.id]) for axis in axes}
+    on_usage = [axis for axis in axes if clocks[axis.id] is not None]
+    plans = plans_of(session, on_usage)
+    out: dict[int, AxisUsage | None] = {}
+    for axis in axes:
+        clock = clocks[axis.id]
+        out[axis.id] = None if clock is None else AxisUsage(clock[0], clock[1], plans[axis.id])
+    return out
 
 
 def site_plan(session: Session, axis: Axis) -> Plan | None:
@@ -316,6 +398,32 @@ def site_plan(session: Session, axis: Axis) -> Plan | None:
     recent actual usage stands in)."""
     calendar = session.get(HeadCalendar, axis.head_id) or session.get(SiteCalendar, axis.head.site)
     return None if calendar is None else to_plan(calendar)
+
+
+def plans_of(session: Session, axes: Sequence[Axis]) -> dict[int, Plan | None]:
+    """``site_plan`` of many axes: the head calendars in one query, the site calendars of the
+    heads without one in another. By axis id."""
+    if not axes:
+        return {}
+    head_ids = sorted({axis.head_id for axis in axes})
+    heads = {
+        c.head_id: c
+        for c in session.scalars(select(HeadCalendar).where(HeadCalendar.head_id.in_(head_ids)))
+    }
+    sites = sorted({axis.head.site for axis in axes if axis.head_id not in heads})
+    by_site = (
+        {
+            c.site: c
+            for c in session.scalars(select(SiteCalendar).where(SiteCalendar.site.in_(sites)))
+        }
+        if sites
+        else {}
+    )
+    out: dict[int, Plan | None] = {}
+    for axis in axes:
+        calendar = heads.get(axis.head_id) or by_site.get(axis.head.site)
+        out[axis.id] = None if calendar is None else to_plan(calendar)
+    return out
 
 
 def to_plan(calendar: SiteCalendar | HeadCalendar) -> Plan:

@@ -20,10 +20,14 @@ from shimcast.core.estimation.wear_clock import DueUsage
 from shimcast.core.estimation.wear_prior import with_prior
 from shimcast.database import utcnow
 from shimcast.estimates.adapters import (
+    WEAR_CLOCK_KEY,
     AxisUsage,
+    axes_events,
+    axes_usage,
     axis_events,
     axis_params,
     axis_usage,
+    compensation_schedules,
     current_params,
     forecast_with_usage,
     from_day,
@@ -32,8 +36,10 @@ from shimcast.estimates.adapters import (
     stored_growth_prior,
     stored_state,
     stored_usage,
+    through_control,
     to_adjustment,
     to_day,
+    to_reading,
     to_readings,
 )
 from shimcast.estimates.models import AxisEstimate, FilterTuning
@@ -226,6 +232,73 @@ def _rerun(
     by_reading = dict(zip(readings, verdicts, strict=True))
     summary = _write_summary(row, axis, state, params, usage=usage)
     return summary, [by_reading.get(r, "used") for r in of]
+
+
+def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSummary]:
+    """After usage days of ``axes`` were stored: each axis once, in one pass (its estimate rows
+    locked in one statement, the fleet's parameters read once, the readings, adjustments,
+    usage days, plans and compensation of all of them in one query each). Aligned with
+    ``axes`` (an axis named twice is re-run once).
+
+    - An axis whose stored state is on the calendar and whose days still give no usage clock
+      (fewer than ``wear_clock.MIN_USAGE_DAYS`` of any measure, or forced to the calendar) is
+      not replayed: a calendar filter reads no usage, so its replay would arrive at the stored
+      state. Its summary is re-derived at now from that state (``refresh_axis``).
+    - Every other axis is replayed from its first reading on its (new) clock. The replay keeps
+      the growth prior the stored state began from (the fleet prior is an axis's first
+      reading's, as on the readings' path); an axis without one takes today's.
+    """
+    rows = estimate_rows(session, axes)
+    fleet = current_params(session)
+    unique = list({axis.id: axis for axis in axes}.values())
+    usages = axes_usage(session, unique)
+
+    def on_calendar(row: AxisEstimate) -> bool:
+        state = row.filter_state
+        return state is not None and state.get(WEAR_CLOCK_KEY, "calendar") == "calendar"
+
+    replayed = [a for a in unique if usages[a.id] is not None or not on_calendar(rows[a.id])]
+    events = axes_events(session, replayed)
+    needs_schedule = [a for a in replayed if any(map(through_control, events[a.id][0]))]
+    schedules = compensation_schedules(session, needs_schedule)
+    by_axis: dict[int, EstimateSummary] = {}
+    updates: list[dict] = []
+    for axis in unique:
+        row, usage = rows[axis.id], usages[axis.id]
+        if axis.id not in events:  # on the calendar before and after: nothing to replay
+            by_axis[axis.id] = _write_summary(
+                row, axis, stored_state(row), fleet, stored_growth_prior(row), None
+            )
+            continue
+        readings_rows, adjustment_rows = events[axis.id]
+        prior = stored_growth_prior(row)
+        if prior is not None:
+            params = fleet.with_updates(
+                growth_prior_deg_per_day=prior[0], growth_prior_sigma_deg_per_day=prior[1]
+            )
+        elif readings_rows:
+            params = axis_params(session, axis, fleet)
+        else:
+            params = fleet
+        clock = None if usage is None else usage.clock
+        schedule = schedules.get(axis.id)
+        readings = [to_reading(r, schedule, clock) for r in readings_rows]
+        adjustments = [to_adjustment(axis, a, clock) for a in adjustment_rows]
+        with metrics.FILTER_UPDATE_SECONDS.time():
+            state, _ = estimation.reading_verdicts(readings, params, None, adjustments)
+        last = readings_rows[-1].measured_at if readings_rows else None
+        row_state = inspect(row)
+        if not row_state.persistent or row_state.modified:
+            row.last_measured_at = last
+            by_axis[axis.id] = _write_summary(row, axis, state, params, usage=usage)
+            continue
+        values, summary = estimate_values(axis, state, params, utcnow(), last, usage=usage)
+        updates.append(
+            {"axis_id": axis.id, **values, "last_measured_at": last, "updated_at": utcnow()}
+        )
+        by_axis[axis.id] = summary
+    _update_rows(session, rows, updates)
+    return [by_axis[axis.id] for axis in axes]
 
 
 def ingest_readings(

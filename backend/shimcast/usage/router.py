@@ -7,20 +7,25 @@ from fastapi import APIRouter, Depends, Path, Query
 
 from shimcast import pipeline
 from shimcast.auth.dependencies import require_scope
+from shimcast.auth.principal import Principal
 from shimcast.database import SessionDep
 from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.dependencies import AxisDep, SerialPath
-from shimcast.fleet.service import get_head
+from shimcast.fleet.service import axes_by_serial, get_head
 from shimcast.guard import body_limit
 from shimcast.schemas import Offset, Page, text_problem
 from shimcast.usage import service
 from shimcast.usage.schemas import (
+    MAX_FLEET_USAGE_DAYS,
     MAX_USAGE_DAYS,
     CalendarIn,
     CalendarOut,
+    FleetUsageAccepted,
+    FleetUsageBatch,
     HeadCalendarOut,
     UsageAccepted,
     UsageBatch,
+    UsageDayIn,
     UsageDayOut,
 )
 
@@ -33,6 +38,9 @@ maintain = [Depends(require_scope("maintain"))]
 
 USAGE_BYTES_PER_DAY = 400
 """A date and four numbers, pretty-printed, fit in 400 bytes."""
+FLEET_USAGE_BYTES_PER_DAY = 500
+"""A fleet day adds the serial (at most 64 characters) and the axis."""
+fleet_router = APIRouter(prefix="/api/v1/usage", tags=["usage"])
 
 
 @router.post("/usage", status_code=201, dependencies=ingest)
@@ -42,6 +50,47 @@ def post_usage(axis: AxisDep, body: UsageBatch, session: SessionDep) -> UsageAcc
     ``replaced``); the estimate is re-run on the new wear clock. A bad day is a 422 naming the
     field, and nothing of the batch is stored."""
     return UsageAccepted(**pipeline.add_usage(session, axis, body.days)._asdict())
+
+
+@fleet_router.post("", status_code=201)
+@body_limit(MAX_FLEET_USAGE_DAYS * FLEET_USAGE_BYTES_PER_DAY)
+def post_fleet_usage(
+    body: FleetUsageBatch,
+    session: SessionDep,
+    key: Annotated[Principal, Depends(require_scope("ingest"))],
+) -> FleetUsageAccepted:
+    """Usage days of many axes in one batch (a plant's nightly job): stored, each axis re-run
+    once on its wear clock and judged, in one transaction, as ``POST …/axes/{axis}/usage``
+    does for one axis. A day naming a head or axis that does not exist is a 422 and nothing
+    is stored."""
+    days = body.days
+    axes = axes_by_serial(session, [day.serial for day in days], key.sites)
+    known_heads = {serial for serial, _ in axes}
+    problems = [
+        problem(["body", "days", i, "axis"], f"head {day.serial!r} has no axis {day.axis!r}")
+        if day.serial in known_heads
+        else problem(["body", "days", i, "serial"], f"no head with serial {day.serial!r}")
+        for i, day in enumerate(days)
+        if (day.serial, day.axis) not in axes
+    ]
+    if problems:
+        raise Unprocessable(problems)
+    parts: dict[tuple[str, str], tuple[list[UsageDayIn], list[int]]] = {}
+    for i, day in enumerate(days):
+        axis_days, batch_index = parts.setdefault((day.serial, day.axis), ([], []))
+        axis_days.append(UsageDayIn.model_validate(day.model_dump(exclude={"serial", "axis"})))
+        batch_index.append(i)
+    groups = [(axes[name], part[0]) for name, part in parts.items()]
+    replaced = pipeline.add_usage_groups(session, groups)
+    replaced_days = sorted(
+        i
+        for part, flags in zip(parts.values(), replaced, strict=True)
+        for i, flag in zip(part[1], flags, strict=True)
+        if flag
+    )
+    return FleetUsageAccepted(
+        accepted=len(days), replaced=len(replaced_days), replaced_days=replaced_days
+    )
 
 
 @router.get("/usage", dependencies=read)

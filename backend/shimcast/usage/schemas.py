@@ -3,7 +3,7 @@
 from datetime import UTC, date, datetime
 from typing import Annotated
 
-from pydantic import AfterValidator, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, ConfigDict, Field, StringConstraints, model_validator
 
 from shimcast.schemas import EARLIEST, FUTURE_TOLERANCE, FiniteFloat, OutModel, StrictModel
 
@@ -69,6 +69,43 @@ class UsageBatch(StrictModel):
 class UsageAccepted(OutModel):
     accepted: int = Field(description="Days stored (new or replacing).")
     replaced: int = Field(description="Of those, days that replaced a stored one.")
+
+
+MAX_FLEET_USAGE_DAYS = 20_000
+"""Days one fleet post may hold: a day of every axis of a 10,000-head fleet."""
+
+
+class FleetUsageDayIn(UsageDayIn):
+    """A usage day of any axis of the fleet, named by its head's serial and the axis."""
+
+    serial: Annotated[str, StringConstraints(min_length=1, max_length=64)]
+    axis: Annotated[str, StringConstraints(min_length=1, max_length=8)]
+
+
+def _axis_dates_once(days: list[FleetUsageDayIn]) -> list[FleetUsageDayIn]:
+    seen: set[tuple[str, str, date]] = set()
+    for day in days:
+        key = (day.serial, day.axis, day.date)
+        if key in seen:
+            raise ValueError(
+                f"date {day.date.isoformat()} given twice for {day.serial!r} axis {day.axis!r}"
+            )
+        seen.add(key)
+    return days
+
+
+class FleetUsageBatch(StrictModel):
+    days: Annotated[
+        list[FleetUsageDayIn],
+        Field(min_length=1, max_length=MAX_FLEET_USAGE_DAYS),
+        AfterValidator(_axis_dates_once),
+    ]
+
+
+class FleetUsageAccepted(UsageAccepted):
+    replaced_days: list[int] = Field(
+        description="Indices into the posted ``days`` of those that replaced a stored day."
+    )
 
 
 class UsageDayOut(OutModel):

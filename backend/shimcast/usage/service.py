@@ -19,6 +19,10 @@ from shimcast.schemas import Page
 from shimcast.usage.models import AxisUsageDay, HeadCalendar, SiteCalendar
 from shimcast.usage.schemas import USAGE_MEASURES, CalendarIn, UsageDayIn
 
+UPSERT_CHUNK = 2000
+"""Rows an INSERT of usage days holds: 7 parameters each, within PostgreSQL's 65,535 and
+SQLite's 32,766 a statement."""
+
 
 class UsageStored(NamedTuple):
     accepted: int
@@ -27,12 +31,23 @@ class UsageStored(NamedTuple):
 
 def upsert_days(session: Session, axis: Axis, days: Sequence[UsageDayIn]) -> UsageStored:
     """Store the days (a day already stored is replaced whole: a measure the new post lacks
-    becomes null); no commit. One INSERT … ON CONFLICT (axis, date) DO UPDATE."""
-    dates = [day.date for day in days]
-    replaced = len(
-        session.scalars(
-            select(AxisUsageDay.date).where(
-                AxisUsageDay.axis_id == axis.id, AxisUsageDay.date.in_(dates)
+    becomes null); no commit (:func:`upsert_days_many`)."""
+    replaced = upsert_days_many(session, [(axis, days)])[0]
+    return UsageStored(len(replaced), sum(replaced))
+
+
+def upsert_days_many(
+    session: Session, groups: Sequence[tuple[Axis, Sequence[UsageDayIn]]]
+) -> list[list[bool]]:
+    """:func:`upsert_days` for many axes: one query for the days already stored, then INSERT …
+    ON CONFLICT (axis, date) DO UPDATE of every day (a statement a ``UPSERT_CHUNK``); no
+    commit. Per group, aligned with its days: whether the day replaced a stored one."""
+    axis_ids = sorted({axis.id for axis, _ in groups})
+    dates = sorted({day.date for _, days in groups for day in days})
+    known = set(
+        session.execute(
+            select(AxisUsageDay.axis_id, AxisUsageDay.date).where(
+                AxisUsageDay.axis_id.in_(axis_ids), AxisUsageDay.date.in_(dates)
             )
         ).all()
     )
@@ -40,16 +55,21 @@ def upsert_days(session: Session, axis: Axis, days: Sequence[UsageDayIn]) -> Usa
     rows = [
         {"axis_id": axis.id, "date": day.date, "updated_at": now}
         | {name: getattr(day, name) for name in USAGE_MEASURES}
+        for axis, days in groups
         for day in days
     ]
     insert = pg_insert if session.get_bind().dialect.name == "postgresql" else sqlite_insert
-    statement = insert(AxisUsageDay).values(rows)
-    statement = statement.on_conflict_do_update(
-        index_elements=["axis_id", "date"],
-        set_={name: statement.excluded[name] for name in (*USAGE_MEASURES, "updated_at")},
-    )
-    session.execute(statement)
-    return UsageStored(len(rows), replaced)
+    # Rows in (axis, date) order: two batches over overlapping axes take the rows' locks in
+    # the same order; in chunks, within the databases' limits on a statement's parameters.
+    rows.sort(key=lambda r: (r["axis_id"], r["date"]))
+    for start in range(0, len(rows), UPSERT_CHUNK):
+        statement = insert(AxisUsageDay).values(rows[start : start + UPSERT_CHUNK])
+        statement = statement.on_conflict_do_update(
+            index_elements=["axis_id", "date"],
+            set_={name: statement.excluded[name] for name in (*USAGE_MEASURES, "updated_at")},
+        )
+        session.execute(statement)
+    return [[(axis.id, day.date) in known for day in days] for axis, days in groups]
 
 
 EPOCH = date(1970, 1, 1)

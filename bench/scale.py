@@ -5,9 +5,14 @@ concurrent HTTP clients to two real ``shimcast serve`` processes.
     nice -n 10 .venv/bin/python bench/scale.py [--heads 10000] [--batch 200] [--clients 8]
         [--database shimcast_bench_scale] [--reseed] [--keep] [--campaign-usage]
 
-``--campaign-usage``: the campaign also posts one usage day per axis (``POST …/usage``, one an
-axis, as a plant's nightly job would), timed and its CPU counted apart; ``campaign_s`` is then
-the readings and the usage together.
+``--campaign-usage``: the campaign also posts one usage day per axis (the nightly job's other
+half), the same day in phases, each timed and its CPU counted apart: one ``POST
+…/axes/{axis}/usage`` an axis (on ``--usage-sample`` axes; first by replicas running
+``--baseline-tree``'s code if given, e.g. a ``git archive`` of main), then the whole fleet's days
+in batches of ``--batch`` axes (``POST /api/v1/usage``, the nightly job's path); ``campaign_s``
+is then the readings and the fleet batch together. ``--usage-history N`` gives every axis N
+usage days before the campaign first (stored and re-run in-process by the fleet path's
+pipeline), so the campaign's day finds the fleet on a usage clock.
 
 The seeded fleet is kept: it is seeded once into a template database
 (``shimcast_bench_scale_seed``; ``shimcast_bench_scale_seed_<n>`` for another head count, e.g.
@@ -104,8 +109,11 @@ def cpu_s(pid: int) -> float:
 
 
 @contextlib.contextmanager
-def shimcast_serve(database_url: str, info: dict, timeout_s: float = 120.0):
-    """``shimcast serve`` (migrate, then uvicorn) on a free port; ``info`` gets its pid."""
+def shimcast_serve(
+    database_url: str, info: dict, timeout_s: float = 120.0, tree: Path | None = None
+):
+    """``shimcast serve`` (migrate, then uvicorn) on a free port; ``info`` gets its pid. With
+    ``tree``, that source tree's ``backend`` comes first on the path (a baseline's code)."""
     port = free_port()
     env = {
         **os.environ,
@@ -116,6 +124,8 @@ def shimcast_serve(database_url: str, info: dict, timeout_s: float = 120.0):
         "SHIMCAST_ALERTS_REFRESH_INTERVAL_S": "3600",
         "SHIMCAST_LOG_LEVEL": "warning",
     }
+    if tree is not None:
+        env["PYTHONPATH"] = str(tree / "backend")
     process = subprocess.Popen(
         [str(SHIMCAST), "serve", "--host", "127.0.0.1", "--port", str(port)],
         env=env,
@@ -386,21 +396,72 @@ def campaign_rows(serials: list[str], when: datetime, key_prefix: str | None = N
     ]
 
 
-def usage_rows(serials: list[str], when: datetime) -> list[tuple[str, bytes]]:
-    """The campaign's usage: one day per axis (``when``'s date), as a plant's nightly job posts
-    it beside the day's readings — one ``POST …/axes/{axis}/usage`` per axis (the endpoint is
-    per axis), every measure given. Paths and bodies."""
+def usage_days(serials: list[str], when: datetime, offset_days: int = 0) -> list[dict]:
+    """One usage day per axis (``when``'s date less ``offset_days``), every measure given,
+    as a plant's nightly job sends it: rows naming the head and the axis."""
+    on = (when - timedelta(days=offset_days)).date()
+    weekend = on.weekday() >= 5
     out = []
     for i, (serial, axis) in enumerate((s, a) for s in serials for a in ("A", "C")):
-        day = {
-            "date": when.date().isoformat(),
-            "running_h": 8.0 + (i % 9),
-            "travel_deg": 40_000.0 + 100.0 * (i % 97),
-            "reversals": 2_000 + i % 500,
-            "load_travel_deg": 15_000.0 + 50.0 * (i % 89),
-        }
-        out.append((f"/api/v1/heads/{serial}/axes/{axis}/usage", orjson.dumps({"days": [day]})))
+        out.append(
+            {
+                "serial": serial,
+                "axis": axis,
+                "date": on.isoformat(),
+                "running_h": (8.0 + (i % 9)) * (0.25 if weekend else 1.0),
+                "travel_deg": 40_000.0 + 100.0 * (i % 97) + 10.0 * offset_days,
+                "reversals": 2_000 + i % 500,
+                "load_travel_deg": 15_000.0 + 50.0 * (i % 89),
+            }
+        )
     return out
+
+
+def usage_rows(days: list[dict]) -> list[tuple[str, bytes]]:
+    """The per-axis path: one ``POST …/axes/{axis}/usage`` an axis. Paths and bodies."""
+    out = []
+    for day in days:
+        body = {k: v for k, v in day.items() if k not in ("serial", "axis")}
+        path = f"/api/v1/heads/{day['serial']}/axes/{day['axis']}/usage"
+        out.append((path, orjson.dumps({"days": [body]})))
+    return out
+
+
+def usage_batches(days: list[dict], batch: int) -> list[tuple[str, bytes]]:
+    """The fleet path: ``POST /api/v1/usage`` with ``batch`` axes' days a request."""
+    return [
+        ("/api/v1/usage", orjson.dumps({"days": days[i : i + batch]}))
+        for i in range(0, len(days), batch)
+    ]
+
+
+def seed_usage_history(
+    url: str, serials: list[str], when: datetime, days: int, chunk: int
+) -> float:
+    """Give every axis ``days`` usage days before the campaign's day, stored and its estimate
+    re-run on its wear clock by the fleet path's own pipeline (``pipeline.add_usage_groups``,
+    ``chunk`` axes a transaction), so the campaign's day finds the fleet on a usage clock (a
+    plant's steady state). Returns the seconds it took."""
+    from shimcast import pipeline
+    from shimcast.fleet.service import axes_by_serial
+    from shimcast.usage.schemas import UsageDayIn
+
+    started = time.perf_counter()
+    history = [usage_days(serials, when, offset) for offset in range(days, 0, -1)]
+    engine = make_engine(url)
+    with make_sessionmaker(engine)() as session:
+        axes = axes_by_serial(session, serials)
+        n = 2 * len(serials)
+        for start in range(0, n, chunk):
+            groups = []
+            for j in range(start, min(start + chunk, n)):
+                rows = [h[j] for h in history]
+                axis = axes[rows[0]["serial"], rows[0]["axis"]]
+                fields = [{k: v for k, v in r.items() if k not in ("serial", "axis")} for r in rows]
+                groups.append((axis, [UsageDayIn.model_validate(f) for f in fields]))
+            pipeline.add_usage_groups(session, groups)
+    engine.dispose()
+    return time.perf_counter() - started
 
 
 def post_all(base_urls, key, clients, requests):
@@ -490,7 +551,27 @@ def main() -> None:
     parser.add_argument(
         "--campaign-usage",
         action="store_true",
-        help="the campaign also posts one usage day per axis (POST …/usage), as a nightly job",
+        help="the campaign also posts one usage day per axis, as a nightly job: per axis "
+        "(POST …/axes/{axis}/usage) on --usage-sample axes, then the whole fleet's in batches "
+        "of --batch axes (POST /api/v1/usage), the same day each time",
+    )
+    parser.add_argument(
+        "--usage-sample",
+        type=int,
+        default=0,
+        help="axes the per-axis usage phases post (0: all)",
+    )
+    parser.add_argument(
+        "--usage-history",
+        type=int,
+        default=0,
+        help="usage days every axis gets before the campaign (≥ 7: the fleet on a usage clock)",
+    )
+    parser.add_argument(
+        "--baseline-tree",
+        type=Path,
+        help="a source tree (e.g. `git archive` of main) whose replicas post the per-axis "
+        "usage phase first, with the baseline's code",
     )
     parser.add_argument(
         "--database",
@@ -524,10 +605,22 @@ def main() -> None:
         serials = fleet_serials(big)
         same, checked = verify_seed(big, args.verify)
         print(f"seed check: rerun_axis gives the stored filter state on {same} of {checked} axes")
+        if args.campaign_usage and args.usage_history:
+            took = seed_usage_history(big, serials, when, args.usage_history, args.batch)
+            print(
+                f"usage history: {args.usage_history} days an axis stored and re-run "
+                f"(POST /api/v1/usage's pipeline in-process) in {took:.0f} s; {load()}",
+                flush=True,
+            )
         key = create_key(big, "ingest")
 
         infos = [{} for _ in range(args.replicas)]
         big_urls = [stack.enter_context(shimcast_serve(big, info)) for info in infos]
+        base_infos = [{} for _ in range(args.replicas)] if args.baseline_tree else []
+        base_urls = [
+            stack.enter_context(shimcast_serve(big, info, tree=args.baseline_tree))
+            for info in base_infos
+        ]
         small_url = stack.enter_context(shimcast_serve(small, {}))
 
         for params in ({"limit": 200}, {"limit": 200, "sort": "due"}, {"limit": 50}):
@@ -584,43 +677,60 @@ def main() -> None:
             for failure in failures[:5]:
                 print("  failed:", failure)
             if args.campaign_usage:
-                # The nightly job's second half: the day's usage, one POST an axis (each stores
-                # the day and re-runs the axis on its wear clock, judged, in one transaction).
-                requests = usage_rows(serials, when)
-                cpu_before = sum(cpu_s(i["pid"]) for i in infos)
-                pg_before = postgres_cpu_s(args.database)
-                usage_s, failures, latencies, answers = post_all(
-                    big_urls, key, args.clients, requests
-                )
-                usage_cpu = sum(cpu_s(i["pid"]) for i in infos) - cpu_before
-                pg_after = postgres_cpu_s(args.database)
-                pg_used = sum(t - pg_before.get(pid, 0.0) for pid, t in pg_after.items())
-                engine = make_engine(big)
-                with engine.connect() as connection:
-                    stored = connection.scalar(
-                        select(func.count()).where(AxisUsageDay.date == when.date())
-                    )
-                engine.dispose()
-                latencies.sort()
+                # The nightly job's second half: the day's usage. Posted the same day in each
+                # phase (after the first, each day replaces the one before: the same re-run).
                 figures["campaign_readings_s"] = elapsed_s
-                figures["campaign_s"] = elapsed_s + usage_s
+                days = usage_days(serials, when)
+                sample = days[: args.usage_sample or len(days)]
+                phases = []
+                if base_infos:
+                    phases.append(("per axis, baseline", base_urls, base_infos, usage_rows(sample)))
+                phases.append(("per axis", big_urls, infos, usage_rows(sample)))
+                phases.append(("fleet batch", big_urls, infos, usage_batches(days, args.batch)))
+                for name, urls, pids, requests in phases:
+                    n_axes = len(sample) if name.startswith("per axis") else len(days)
+                    cpu_before = sum(cpu_s(i["pid"]) for i in pids)
+                    pg_before = postgres_cpu_s(args.database)
+                    usage_s, failures, latencies, answers = post_all(
+                        urls, key, args.clients, requests
+                    )
+                    usage_cpu = sum(cpu_s(i["pid"]) for i in pids) - cpu_before
+                    pg_after = postgres_cpu_s(args.database)
+                    pg_used = sum(t - pg_before.get(pid, 0.0) for pid, t in pg_after.items())
+                    engine = make_engine(big)
+                    with engine.connect() as connection:
+                        stored = connection.scalar(
+                            select(func.count()).where(AxisUsageDay.date == when.date())
+                        )
+                        usage_clock = connection.scalar(
+                            select(func.count()).where(
+                                AxisEstimate.wear_clock.is_not(None),
+                                AxisEstimate.wear_clock != "calendar",
+                            )
+                        )
+                    engine.dispose()
+                    latencies.sort()
+                    if name == "fleet batch":
+                        figures["campaign_s"] = elapsed_s + usage_s
+                    print(
+                        f"campaign usage, {name}: {n_axes} axes' days in {len(requests)} POSTs by "
+                        f"{args.clients} clients in {usage_s:.1f} s "
+                        f"({n_axes / usage_s:.0f} axes/s; "
+                        f"p50 {latencies[len(latencies) // 2] * 1e3:.0f} ms, max "
+                        f"{latencies[-1] * 1e3:.0f} ms); {sum(a['accepted'] for a in answers)} "
+                        f"accepted, {sum(a['replaced'] for a in answers)} replaced, "
+                        f"{len(failures)} failed, {stored} stored; replicas' CPU "
+                        f"{usage_cpu:.0f} s = {usage_cpu / n_axes * 1e3:.1f} ms an axis; "
+                        f"PostgreSQL {pg_used:.0f} s ({pg_used / n_axes * 1e3:.1f} ms an axis); "
+                        f"{usage_clock} axes on a usage clock; {load()}",
+                        flush=True,
+                    )
+                    for failure in failures[:5]:
+                        print("  failed:", failure)
                 print(
-                    f"campaign usage: {len(requests)} usage days (one POST an axis) by "
-                    f"{args.clients} clients in {usage_s:.1f} s ({len(requests) / usage_s:.0f}/s; "
-                    f"p50 {latencies[len(latencies) // 2] * 1e3:.0f} ms, max "
-                    f"{latencies[-1] * 1e3:.0f} ms); {sum(a['accepted'] for a in answers)} "
-                    f"accepted, {len(failures)} failed, {stored} stored; replicas' CPU "
-                    f"{usage_cpu:.0f} s = {usage_cpu / n * 1e3:.1f} ms an axis; PostgreSQL "
-                    f"{pg_used:.0f} s ({pg_used / n * 1e3:.1f} ms an axis); {load()}",
-                    flush=True,
+                    f"  campaign with usage (readings + the fleet batch): "
+                    f"{figures['campaign_s']:.1f} s"
                 )
-                print(
-                    f"  campaign with usage: {elapsed_s + usage_s:.1f} s; replicas' CPU "
-                    f"{cpu_used + usage_cpu:.0f} s = {(cpu_used + usage_cpu) / n * 1e3:.1f} ms an "
-                    "axis (reading + usage day)"
-                )
-                for failure in failures[:5]:
-                    print("  failed:", failure)
 
         if not args.no_browser:
             page = fleet_page_ms(big_urls[0], args.page_runs)

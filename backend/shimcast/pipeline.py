@@ -263,12 +263,15 @@ def add_usage_groups(
 ) -> list[list[bool]]:
     """``add_usage`` for many axes in one transaction (``POST /api/v1/usage``): every day
     stored, each axis re-run once on its wear clock (``estimates.rerun_for_usage``, one pass),
-    one judgement pass; committed. Per group, aligned with its days: whether the day replaced
-    a stored one."""
+    one judgement pass over those re-run; committed. Per group, aligned with its days: whether
+    the day replaced a stored one."""
     replaced = usage.upsert_days_many(session, groups)
     axes = list({axis.id: axis for axis, _ in groups}.values())
     summaries = estimates.rerun_for_usage(session, axes)
-    _judge_many(session, list(zip(axes, summaries, strict=True)))
+    # An axis left on the calendar clock is as it was (None): nothing to judge.
+    judged = [(axis, s) for axis, s in zip(axes, summaries, strict=True) if s is not None]
+    if judged:
+        _judge_many(session, judged)
     session.commit()
     return replaced
 

@@ -234,16 +234,19 @@ def _rerun(
     return summary, [by_reading.get(r, "used") for r in of]
 
 
-def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSummary]:
+def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSummary | None]:
     """After usage days of ``axes`` were stored: each axis once, in one pass (its estimate rows
     locked in one statement, the fleet's parameters read once, the readings, adjustments,
     usage days, plans and compensation of all of them in one query each). Aligned with
-    ``axes`` (an axis named twice is re-run once).
+    ``axes`` (an axis named twice is re-run once); None for an axis left as it was.
 
     - An axis whose stored state is on the calendar and whose days still give no usage clock
       (fewer than ``wear_clock.MIN_USAGE_DAYS`` of any measure, or forced to the calendar) is
-      not replayed: a calendar filter reads no usage, so its replay would arrive at the stored
-      state. Its summary is re-derived at now from that state (``refresh_axis``).
+      left as it is (None): a calendar filter reads no usage, so its replay would arrive at the
+      stored state, and its summary and the judge's evidence do not read usage either (as for a
+      duplicate reading, there is nothing to re-derive or judge). The lock is still taken
+      before the usage days are read, so a concurrent post that brings the seventh day sees
+      this one's day and replays.
     - Every other axis is replayed from its first reading on its (new) clock. The replay keeps
       the growth prior the stored state began from (the fleet prior is an axis's first
       reading's, as on the readings' path); an axis without one takes today's.
@@ -261,14 +264,12 @@ def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSumm
     events = axes_events(session, replayed)
     needs_schedule = [a for a in replayed if any(map(through_control, events[a.id][0]))]
     schedules = compensation_schedules(session, needs_schedule)
-    by_axis: dict[int, EstimateSummary] = {}
+    by_axis: dict[int, EstimateSummary | None] = {}
     updates: list[dict] = []
     for axis in unique:
         row, usage = rows[axis.id], usages[axis.id]
-        if axis.id not in events:  # on the calendar before and after: nothing to replay
-            by_axis[axis.id] = _write_summary(
-                row, axis, stored_state(row), fleet, stored_growth_prior(row), None
-            )
+        if axis.id not in events:  # on the calendar before and after: nothing changes
+            by_axis[axis.id] = None
             continue
         readings_rows, adjustment_rows = events[axis.id]
         prior = stored_growth_prior(row)

@@ -42,6 +42,19 @@ def _usage_posts(k: int) -> list[list[int]]:
     return [first, *[[o] for o in range(N_USAGE_DAYS - 7, 0, -1)], [1]]
 
 
+def _campaign(history, now: datetime) -> dict[tuple[int, str], dict]:
+    """A reading an axis two hours before ``now``, a little above its last one."""
+    return {
+        key: {
+            **rows[-1],
+            "measured_at": (now - timedelta(hours=2)).isoformat(),
+            "backlash_deg": round(rows[-1]["backlash_deg"] + 3e-5, 7),
+            "key": "campaign",
+        }
+        for key, rows in history.items()
+    }
+
+
 def _post_history(client, auth, serials, history) -> None:
     rows = [
         {**row, "serial": serials[k], "axis": name}
@@ -85,6 +98,14 @@ def test_fleet_usage_gives_the_per_axis_estimates_alerts_and_events(
                 )
                 assert response.status_code == 201, response.text
                 answers_one.append(response.json())
+    # Then the next campaign's readings, on the clocks the usage gave: one request an axis ...
+    for (k, name), reading in _campaign(history, frozen).items():
+        response = client.post(
+            f"/api/v1/heads/{one[k]}/axes/{name}/backlash",
+            json={"measurements": [reading]},
+            headers=auth["ingest"],
+        )
+        assert response.status_code == 201, response.text
     one_until = _last_event_id(session)
 
     batch_mark = one_until
@@ -106,6 +127,12 @@ def test_fleet_usage_gives_the_per_axis_estimates_alerts_and_events(
         assert body["accepted"] == len(days)
         assert body["replaced"] == len(body["replaced_days"])
         replaced_flags += [i in body["replaced_days"] for i in range(len(days))]
+    # ... and one batch for the fleet (the usage clocks of its axes read together).
+    rows = [
+        {**r, "serial": batch[k], "axis": n} for (k, n), r in _campaign(history, frozen).items()
+    ]
+    response = client.post("/api/v1/backlash", json={"measurements": rows}, headers=auth["ingest"])
+    assert response.status_code == 201, response.text
     batch_until = _last_event_id(session)
     # The same days replaced: the last day of heads 1 and 2, posted twice.
     assert sum(a["replaced"] for a in answers_one) == sum(replaced_flags) == 4

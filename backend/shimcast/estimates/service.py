@@ -234,6 +234,13 @@ def _rerun(
     return summary, [by_reading.get(r, "used") for r in of]
 
 
+def _on_calendar(state: dict | None, *, none_is: bool) -> bool:
+    """Whether a stored filter state is on the calendar clock (``none_is``: for no state)."""
+    if state is None:
+        return none_is
+    return state.get(WEAR_CLOCK_KEY, "calendar") == "calendar"
+
+
 def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSummary | None]:
     """After usage days of ``axes`` were stored: each axis once, in one pass (its estimate rows
     locked in one statement, the fleet's parameters read once, the readings, adjustments,
@@ -256,11 +263,11 @@ def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSumm
     unique = list({axis.id: axis for axis in axes}.values())
     usages = axes_usage(session, unique)
 
-    def on_calendar(row: AxisEstimate) -> bool:
-        state = row.filter_state
-        return state is not None and state.get(WEAR_CLOCK_KEY, "calendar") == "calendar"
-
-    replayed = [a for a in unique if usages[a.id] is not None or not on_calendar(rows[a.id])]
+    replayed = [
+        a
+        for a in unique
+        if usages[a.id] is not None or not _on_calendar(rows[a.id].filter_state, none_is=False)
+    ]
     events = axes_events(session, replayed)
     needs_schedule = [a for a in replayed if any(map(through_control, events[a.id][0]))]
     schedules = compensation_schedules(session, needs_schedule)
@@ -320,6 +327,13 @@ def ingest_readings_many(
     reading from its stored state, and its forecast. Aligned with ``batches``."""
     rows = estimate_rows(session, [axis for axis, _ in batches])
     params = current_params(session)
+    # The usage clocks of the axes on one (or without a state yet), read for all at once.
+    clocked = [
+        axis
+        for axis, stored in batches
+        if stored and not _on_calendar(rows[axis.id].filter_state, none_is=False)
+    ]
+    usages = axes_usage(session, clocked) if len(clocked) > 1 else {}
     out: list[tuple[EstimateSummary, list[str]]] = []
     updates: list[dict] = []
     for axis, stored in batches:
@@ -328,7 +342,7 @@ def ingest_readings_many(
             out.append((summary_of(estimate), []))
             continue
         with metrics.FILTER_UPDATE_SECONDS.time():
-            out.append(_ingest_readings(session, axis, stored, estimate, params, updates))
+            out.append(_ingest_readings(session, axis, stored, estimate, params, updates, usages))
     _update_rows(session, rows, updates)
     return out
 
@@ -353,11 +367,16 @@ def _ingest_readings(
     estimate: AxisEstimate,
     fleet_params: estimation.FilterParams,
     updates: list[dict] | None = None,
+    usages: dict[int, AxisUsage | None] | None = None,
 ) -> tuple[EstimateSummary, list[str]]:
     """One axis's filter steps; with ``updates``, a stored row without pending changes gets its
-    new columns appended there (the caller writes them in bulk) instead of set on the row."""
+    new columns appended there (the caller writes them in bulk) instead of set on the row;
+    ``usages``: usage clocks read for the batch (``stored_usage`` for an axis not in it)."""
     state = stored_state(estimate)
-    usage = stored_usage(session, axis, estimate)
+    if usages is not None and axis.id in usages:
+        usage = usages[axis.id]
+    else:
+        usage = stored_usage(session, axis, estimate)
     readings = to_readings(session, axis, rows, None if usage is None else usage.clock)
     if state is not None and min(r.t_day for r in readings) < state.t_day:
         return _rerun(session, axis, estimate, None, readings)

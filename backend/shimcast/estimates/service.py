@@ -20,10 +20,14 @@ from shimcast.core.estimation.wear_clock import DueUsage
 from shimcast.core.estimation.wear_prior import with_prior
 from shimcast.database import utcnow
 from shimcast.estimates.adapters import (
+    WEAR_CLOCK_KEY,
     AxisUsage,
+    axes_events,
+    axes_usage,
     axis_events,
     axis_params,
     axis_usage,
+    compensation_schedules,
     current_params,
     forecast_with_usage,
     from_day,
@@ -32,8 +36,10 @@ from shimcast.estimates.adapters import (
     stored_growth_prior,
     stored_state,
     stored_usage,
+    through_control,
     to_adjustment,
     to_day,
+    to_reading,
     to_readings,
 )
 from shimcast.estimates.models import AxisEstimate, FilterTuning
@@ -228,6 +234,81 @@ def _rerun(
     return summary, [by_reading.get(r, "used") for r in of]
 
 
+def _on_calendar(state: dict | None, *, none_is: bool) -> bool:
+    """Whether a stored filter state is on the calendar clock (``none_is``: for no state)."""
+    if state is None:
+        return none_is
+    return state.get(WEAR_CLOCK_KEY, "calendar") == "calendar"
+
+
+def rerun_for_usage(session: Session, axes: Sequence[Axis]) -> list[EstimateSummary | None]:
+    """After usage days of ``axes`` were stored: each axis once, in one pass (its estimate rows
+    locked in one statement, the fleet's parameters read once, the readings, adjustments,
+    usage days, plans and compensation of all of them in one query each). Aligned with
+    ``axes`` (an axis named twice is re-run once); None for an axis left as it was.
+
+    - An axis whose stored state is on the calendar and whose days still give no usage clock
+      (fewer than ``wear_clock.MIN_USAGE_DAYS`` of any measure, or forced to the calendar) is
+      left as it is (None): a calendar filter reads no usage, so its replay would arrive at the
+      stored state, and its summary and the judge's evidence do not read usage either (as for a
+      duplicate reading, there is nothing to re-derive or judge). The lock is still taken
+      before the usage days are read, so a concurrent post that brings the seventh day sees
+      this one's day and replays.
+    - Every other axis is replayed from its first reading on its (new) clock. The replay keeps
+      the growth prior the stored state began from (the fleet prior is an axis's first
+      reading's, as on the readings' path); an axis without one takes today's.
+    """
+    rows = estimate_rows(session, axes)
+    fleet = current_params(session)
+    unique = list({axis.id: axis for axis in axes}.values())
+    usages = axes_usage(session, unique)
+
+    replayed = [
+        a
+        for a in unique
+        if usages[a.id] is not None or not _on_calendar(rows[a.id].filter_state, none_is=False)
+    ]
+    events = axes_events(session, replayed)
+    needs_schedule = [a for a in replayed if any(map(through_control, events[a.id][0]))]
+    schedules = compensation_schedules(session, needs_schedule)
+    by_axis: dict[int, EstimateSummary | None] = {}
+    updates: list[dict] = []
+    for axis in unique:
+        row, usage = rows[axis.id], usages[axis.id]
+        if axis.id not in events:  # on the calendar before and after: nothing changes
+            by_axis[axis.id] = None
+            continue
+        readings_rows, adjustment_rows = events[axis.id]
+        prior = stored_growth_prior(row)
+        if prior is not None:
+            params = fleet.with_updates(
+                growth_prior_deg_per_day=prior[0], growth_prior_sigma_deg_per_day=prior[1]
+            )
+        elif readings_rows:
+            params = axis_params(session, axis, fleet)
+        else:
+            params = fleet
+        clock = None if usage is None else usage.clock
+        schedule = schedules.get(axis.id)
+        readings = [to_reading(r, schedule, clock) for r in readings_rows]
+        adjustments = [to_adjustment(axis, a, clock) for a in adjustment_rows]
+        with metrics.FILTER_UPDATE_SECONDS.time():
+            state, _ = estimation.reading_verdicts(readings, params, None, adjustments)
+        last = readings_rows[-1].measured_at if readings_rows else None
+        row_state = inspect(row)
+        if not row_state.persistent or row_state.modified:
+            row.last_measured_at = last
+            by_axis[axis.id] = _write_summary(row, axis, state, params, usage=usage)
+            continue
+        values, summary = estimate_values(axis, state, params, utcnow(), last, usage=usage)
+        updates.append(
+            {"axis_id": axis.id, **values, "last_measured_at": last, "updated_at": utcnow()}
+        )
+        by_axis[axis.id] = summary
+    _update_rows(session, rows, updates)
+    return [by_axis[axis.id] for axis in axes]
+
+
 def ingest_readings(
     session: Session, axis: Axis, rows: Sequence[BacklashMeasurement]
 ) -> tuple[EstimateSummary, list[str]]:
@@ -246,6 +327,13 @@ def ingest_readings_many(
     reading from its stored state, and its forecast. Aligned with ``batches``."""
     rows = estimate_rows(session, [axis for axis, _ in batches])
     params = current_params(session)
+    # The usage clocks of the axes on one (or without a state yet), read for all at once.
+    clocked = [
+        axis
+        for axis, stored in batches
+        if stored and not _on_calendar(rows[axis.id].filter_state, none_is=False)
+    ]
+    usages = axes_usage(session, clocked) if len(clocked) > 1 else {}
     out: list[tuple[EstimateSummary, list[str]]] = []
     updates: list[dict] = []
     for axis, stored in batches:
@@ -254,7 +342,7 @@ def ingest_readings_many(
             out.append((summary_of(estimate), []))
             continue
         with metrics.FILTER_UPDATE_SECONDS.time():
-            out.append(_ingest_readings(session, axis, stored, estimate, params, updates))
+            out.append(_ingest_readings(session, axis, stored, estimate, params, updates, usages))
     _update_rows(session, rows, updates)
     return out
 
@@ -279,11 +367,16 @@ def _ingest_readings(
     estimate: AxisEstimate,
     fleet_params: estimation.FilterParams,
     updates: list[dict] | None = None,
+    usages: dict[int, AxisUsage | None] | None = None,
 ) -> tuple[EstimateSummary, list[str]]:
     """One axis's filter steps; with ``updates``, a stored row without pending changes gets its
-    new columns appended there (the caller writes them in bulk) instead of set on the row."""
+    new columns appended there (the caller writes them in bulk) instead of set on the row;
+    ``usages``: usage clocks read for the batch (``stored_usage`` for an axis not in it)."""
     state = stored_state(estimate)
-    usage = stored_usage(session, axis, estimate)
+    if usages is not None and axis.id in usages:
+        usage = usages[axis.id]
+    else:
+        usage = stored_usage(session, axis, estimate)
     readings = to_readings(session, axis, rows, None if usage is None else usage.clock)
     if state is not None and min(r.t_day for r in readings) < state.t_day:
         return _rerun(session, axis, estimate, None, readings)

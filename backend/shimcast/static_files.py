@@ -119,11 +119,14 @@ class AssetCache:
                 self._assets[path] = asset
         return asset
 
-    def versioned(self, url_path: str) -> str:
-        """``/static/x`` with ``?v=<hash of x>``; unchanged when x is not a file here."""
+    def versioned(self, url_path: str, used: set[Path] | None = None) -> str:
+        """``/static/x`` with ``?v=<hash of x>``; unchanged when x is not a file here. The file
+        is added to ``used`` (the files a page's text depends on)."""
         path = self.resolve(url_path.removeprefix("/static/"))
         if path is None:
             return url_path
+        if used is not None:
+            used.add(path)
         return f"{url_path}?{VERSION_PARAM}={self.get(path).digest}"
 
     def cache_control(self, relative: str, version: str | None, asset: Asset) -> str:
@@ -141,28 +144,40 @@ _STATIC_URL = re.compile(r'((?:src|href)=")(/static/[^"?#]+)(")')
 _INLINE_SCRIPT = re.compile(r'<script src="/static/([^"?#]+\.js)" data-inline([^>]*)></script>')
 
 
-def _inlined(match: re.Match, cache: AssetCache) -> str:
+def _inlined(match: re.Match, cache: AssetCache, used: set[Path]) -> str:
     """A classic script marked ``data-inline``, its source written into the page: the reads it
     starts (prefetch.js) leave with the page instead of one request later. Left as it is when
     the file is absent or holds ``</script``."""
     path = cache.resolve(match[1])
     if path is None:
         return match[0]
+    used.add(path)
     source = cache.get(path).body.decode("utf-8")
     if "</script" in source.lower():
         return match[0]
     return f"<script{match[2]}>{source}</script>"
 
 
-def versioned_html(html: str, cache: AssetCache) -> str:
+def json_script(element_id: str, value: object) -> str:
+    """``value`` as a JSON data block (``<script type="application/json">``), safe in HTML: no
+    ``<`` in it can close the element."""
+    text = json.dumps(value, separators=(",", ":")).replace("<", "\\u003c")
+    return f'<script type="application/json" id="{element_id}">{text}</script>\n  '
+
+
+def versioned_html(
+    html: str, cache: AssetCache, used: set[Path] | None = None, data: str = ""
+) -> str:
     """The page with its ``data-inline`` scripts written into it, its ``/static/`` addresses
     versioned and an import map for its modules, placed before its first script (an import map
-    must precede the modules it maps)."""
-    html = _INLINE_SCRIPT.sub(lambda m: _inlined(m, cache), html)
-    html = _STATIC_URL.sub(lambda m: m[1] + cache.versioned(m[2]) + m[3], html)
-    imports = {module: cache.versioned(module) for module in cache.modules()}
+    must precede the modules it maps), followed by ``data`` (e.g. ``json_script`` blocks the
+    inlined scripts read). The static files the text depends on are added to ``used``."""
+    used = set() if used is None else used
+    html = _INLINE_SCRIPT.sub(lambda m: _inlined(m, cache, used), html)
+    html = _STATIC_URL.sub(lambda m: m[1] + cache.versioned(m[2], used) + m[3], html)
+    imports = {module: cache.versioned(module, used) for module in cache.modules()}
     importmap = f'<script type="importmap">{json.dumps({"imports": imports})}</script>\n  '
     first_script = html.find("<script")
     if first_script < 0:
         return html
-    return html[:first_script] + importmap + html[first_script:]
+    return html[:first_script] + importmap + data + html[first_script:]

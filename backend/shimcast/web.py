@@ -3,11 +3,13 @@ and versioned (shimcast.static_files), plotly.js among them as a partial bundle 
 ``frontend/static/vendor`` (see its VENDOR.md)."""
 
 import functools
+import json
+from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import quote
 
 import fastapi_offline
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, FastAPI, Request
 from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
 from fastapi.responses import FileResponse, HTMLResponse, Response
 
@@ -18,6 +20,7 @@ from shimcast.static_files import (
     VERSION_PARAM,
     Asset,
     AssetCache,
+    json_script,
     make_asset,
     versioned_html,
 )
@@ -70,25 +73,58 @@ def _send(request: Request, asset: Asset, cache_control: str) -> Response:
     return Response(body, headers=headers, media_type=asset.media_type)
 
 
-_pages: dict[tuple, Asset] = {}
+def _stamp(path: Path) -> tuple[int, int] | None:
+    try:
+        stat = path.stat()
+    except OSError:
+        return None
+    return (stat.st_mtime_ns, stat.st_size)
+
+
+@dataclass(frozen=True)
+class _Page:
+    asset: Asset
+    depends: tuple[tuple[Path, tuple[int, int] | None], ...]
+    """The page file, the static files its text names or inlines, and the modules' directory
+    (a module added or removed changes the import map), each with the stamp it had."""
+
+    def current(self) -> bool:
+        return all(_stamp(path) == stamp for path, stamp in self.depends)
+
+
+_pages: dict[tuple, _Page] = {}
+FEATURES_ELEMENT = "shimcast-features"
+"""The id of the JSON block every page carries with ``GET /dashboard/features.json``'s answer
+(prefetch.js and api.js read it instead of asking)."""
 
 
 def _page(request: Request, settings: Settings, name: str) -> Response:
-    """An HTML page with its static addresses versioned (static_files.versioned_html)."""
+    """An HTML page with its static addresses versioned (static_files.versioned_html) and this
+    server's features written into it; built once per version of the files it depends on (a
+    request only compares their stamps)."""
     path = frontend_dir(settings) / name
-    if not path.is_file():
-        raise NotFound(f"page {name} is not installed")
     cache = static_cache(settings)
-    html = versioned_html(path.read_text(encoding="utf-8"), cache)
-    key = (path, html)
-    asset = _pages.get(key)
-    if asset is None:
-        stat = path.stat()
-        asset = make_asset(html.encode(), path, (stat.st_mtime_ns, stat.st_size))
+    available = features_of(request.app)
+    key = (path, cache.root, json.dumps(available, sort_keys=True))
+    page = _pages.get(key)
+    if page is None or not page.current():
+        stamp = _stamp(path)
+        if stamp is None or not path.is_file():
+            raise NotFound(f"page {name} is not installed")
+        used: set[Path] = set()
+        html = versioned_html(
+            path.read_text(encoding="utf-8"),
+            cache,
+            used,
+            data=json_script(FEATURES_ELEMENT, available),
+        )
+        depends = [(path, stamp), (cache.root / "js", _stamp(cache.root / "js"))]
+        depends += [(p, cache.get(p).stamp) for p in sorted(used)]
+        page = _Page(make_asset(html.encode(), path, stamp), tuple(depends))
         if len(_pages) > 64:
             _pages.clear()
-        _pages[key] = asset
-    return _send(request, asset, REVALIDATE)
+        _pages[key] = page
+    return _send(request, page.asset, REVALIDATE)
 
 
 @router.get("/")
@@ -174,9 +210,16 @@ def docs_asset(name: str) -> FileResponse:
 
 @router.get("/dashboard/features.json")
 def dashboard_features(request: Request) -> dict[str, bool]:
-    """Which optional API parts this server has, so the pages never call an absent endpoint."""
+    """Which optional API parts this server has, so the pages never call an absent endpoint.
+    Every page carries the same answer (``_page``), so the pages ask for it only when that is
+    absent."""
+    return features_of(request.app)
+
+
+def features_of(app: FastAPI) -> dict[str, bool]:
+    """The answer of ``GET /dashboard/features.json`` for ``app``."""
     # The OpenAPI document is built once and cached by FastAPI; it lists every public route.
-    paths = request.app.openapi().get("paths", {})
+    paths = app.openapi().get("paths", {})
     list_params = paths.get("/api/v1/heads", {}).get("get", {}).get("parameters", [])
     return {
         "alerts": "/api/v1/alerts" in paths,
@@ -189,7 +232,7 @@ def dashboard_features(request: Request) -> dict[str, bool]:
         "reports": "/api/v1/heads/{serial}/report.pdf" in paths,
         # People (v1.2): local accounts, single sign-on where a provider is configured.
         "accounts": "/auth/login" in paths,
-        "sso": getattr(request.app.state, "oidc", None) is not None,
+        "sso": getattr(app.state, "oidc", None) is not None,
         "users": "/api/v1/users" in paths,
         # Voiding a reading (v1.2): POST …/backlash/{id}/void and …/unvoid.
         "reading_void": any(

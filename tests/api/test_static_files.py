@@ -153,3 +153,51 @@ def test_the_pages_use_no_trace_type_outside_the_bundle():
     for js in (STATIC / "js").glob("*.js"):
         used |= set(trace.findall(js.read_text()))
     assert used <= {"scatter", "bar", "pie"}, used
+
+
+@pytest.mark.parametrize("path", ["/", "/heads/X/axes/A", "/alerts"])
+def test_pages_carry_the_features_and_start_their_reads_before_the_stylesheet(web, path):
+    page = web.get(path).text
+    block = re.search(
+        r'<script type="application/json" id="shimcast-features">(.*?)</script>', page
+    )
+    assert block and json.loads(block[1]) == web.get("/dashboard/features.json").json()
+    # The JSON block precedes the inlined prefetch.js, which precedes the stylesheet: a
+    # script after a stylesheet waits for it, and the reads it starts with it.
+    inline = page.index("<script data-page=")
+    assert block.start() < inline < page.index('<link rel="stylesheet"')
+
+
+def test_a_page_is_built_once_per_version_of_the_files_it_depends_on(tmp_path, monkeypatch):
+    import shimcast.web
+
+    front = tmp_path / "frontend"
+    (front / "static" / "js").mkdir(parents=True)
+    page = front / "index.html"
+    page.write_text('<html><head><script type="module" src="/static/js/a.js"></script>')
+    (front / "static" / "js" / "a.js").write_text("export const a = 1;\n")
+    monkeypatch.setenv("SHIMCAST_FRONTEND_DIR", str(front))
+    built = []
+    original = shimcast.web.versioned_html
+    monkeypatch.setattr(
+        shimcast.web, "versioned_html", lambda *a, **k: built.append(1) or original(*a, **k)
+    )
+    from shimcast.config import get_settings
+
+    get_settings.cache_clear()
+    try:
+        app = create_app(Settings(database_url=f"sqlite:///{tmp_path / 'db'}", public_read=True))
+        with TestClient(app) as client:
+            first = client.get("/")
+            assert client.get("/").text == first.text
+            again = client.get("/", headers={"If-None-Match": first.headers["etag"]})
+            assert again.status_code == 304
+            assert len(built) == 1  # the later requests only compare the files' stamps
+            (front / "static" / "js" / "b.js").write_text("export const b = 1;\n")
+            assert "/static/js/b.js?v=" in client.get("/").text  # a new module: a new import map
+            page.write_text(page.read_text() + "<title>changed</title>")
+            assert "<title>changed</title>" in client.get("/").text
+            assert len(built) == 3
+        app.state.engine.dispose()
+    finally:
+        get_settings.cache_clear()

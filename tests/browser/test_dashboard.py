@@ -1,6 +1,7 @@
 """The dashboard in Chromium against a real server: fleet, head and axis pages, writes, SSE."""
 
 import os
+import time
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from urllib.parse import quote
@@ -558,22 +559,34 @@ def test_markup_in_a_serial_site_note_or_job_is_text(tab, server):
     assert tab.errors == [] or all("404" in e for e in tab.errors), tab.errors
 
 
+AXIS = "/api/v1/heads/DSH-0001/axes/A"
+SECOND_READS = [
+    # What the axis page waits for before it is drawn, started by prefetch.js as soon as the
+    # axis read is answered (the features, which say whether jobs and alerts exist, are in the
+    # page), not after the modules and the first reads (issue 24).
+    f"{AXIS}/backlash?limit=10",
+    "/api/v1/jobs?limit=100&serial=DSH-0001&axis=A&status=open",
+    "/api/v1/jobs?limit=10&serial=DSH-0001&axis=A&status=done",
+    "/api/v1/jobs?limit=5&serial=DSH-0001&axis=A&status=cancelled",
+    "/api/v1/alerts?serial=DSH-0001&limit=20&axis=A",
+    "/api/v1/sources?serial=DSH-0001",
+]
 FIRST_READS = {
     "fleet": [
-        "/dashboard/features.json",
         "/api/v1/fleet/summary?due_limit=40&horizon_days=365",
         "/api/v1/heads?sort=due&limit=200&offset=0",
+        "/api/v1/jobs?status=open&limit=1000",
     ],
-    "head": ["/dashboard/features.json", "/api/v1/heads/DSH-0001"],
-    "alerts": ["/dashboard/features.json"],
-    "jobs": ["/dashboard/features.json"],
-    "sources": ["/dashboard/features.json"],
+    "head": ["/api/v1/heads/DSH-0001"],
+    "alerts": [],
+    "jobs": [],
+    "sources": [],
     "axis": [
-        "/dashboard/features.json",
-        "/api/v1/heads/DSH-0001/axes/A",
-        "/api/v1/heads/DSH-0001/axes/A/history",
-        "/api/v1/heads/DSH-0001/axes/A/shim",
-        "/api/v1/heads/DSH-0001/axes/A/positioning?limit=20",
+        AXIS,
+        f"{AXIS}/history",
+        f"{AXIS}/shim",
+        f"{AXIS}/positioning?limit=20",
+        *SECOND_READS,
     ],
 }
 
@@ -584,15 +597,60 @@ def test_every_prefetched_read_is_used(tab, name):
     # window.shimcastPages), so api.js takes each response over instead of fetching again.
     tab.open(PAGES[name])
     assert tab.page.evaluate("Object.keys(window.shimcastPrefetch)") == []
-    started = tab.page.evaluate(
-        "performance.getEntriesByType('resource').map(e => new URL(e.name))"
-        ".map(u => u.pathname + u.search)"
+    resources = tab.page.evaluate(
+        "performance.getEntriesByType('resource')"
+        ".map(e => [new URL(e.name), e.startTime, e.responseEnd])"
+        ".map(([u, t, end]) => [u.pathname + u.search, t, end])"
     )
+    started = [path for path, _, _ in resources]
+    # The modules run once the page is parsed (domInteractive); the inline script while it is.
+    parsed = tab.page.evaluate("performance.getEntriesByType('navigation')[0].domInteractive")
     for path in FIRST_READS[name]:
         # The head page reads its head once more when it draws (refreshAll).
         twice = name == "head" and path.startswith("/api/")
         assert started.count(path) == (2 if twice else 1), (path, started)
+        # The first reads are started by the page's inline script, not by a module; the axis
+        # page's second reads once the axis read is answered (prefetch.js ``after``).
+        start = min(t for p, t, _ in resources if p == path)
+        if path in SECOND_READS:
+            axis_in = min(end for p, _, end in resources if p == AXIS)
+            assert axis_in <= start + 1, (path, start, axis_in)
+        else:
+            assert start < parsed, (path, start, parsed)
+    # The features are written into the page: never asked for.
+    assert "/dashboard/features.json" not in started, started
     assert tab.errors == []
+
+
+def test_axis_page_second_reads_do_not_wait_for_the_history(tab):
+    # Held back, the 10-year history would hold up everything else the page waits for, had the
+    # page asked for those reads itself after its first reads; prefetch.js asks at once.
+    page = tab.page
+    held, asked = [], []
+    page.route(lambda url: url.endswith(f"{AXIS}/history"), held.append)
+    page.on("request", lambda r: asked.append(r.url.removeprefix(tab.base_url)))
+    page.goto(tab.base_url + PAGES["axis"])
+    page.wait_for_function("window.shimcastPages !== undefined")
+    deadline = time.monotonic() + 20
+    while not set(SECOND_READS) <= set(asked) and time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+    assert held, "the axis page asks for its history"
+    assert set(SECOND_READS) <= set(asked), asked
+    assert page.evaluate("document.body.dataset.ready") is None
+    for route in held:
+        route.continue_()
+    page.wait_for_function("document.body.dataset.ready === '1'", timeout=20_000)
+    assert page.evaluate("Object.keys(window.shimcastPrefetch)") == []
+    assert tab.errors == []
+
+
+def test_pages_carry_the_features_answer(tab, server):
+    # The JSON block the server writes into every page is GET /dashboard/features.json's answer.
+    for path in PAGES.values():
+        tab.open(path)
+        inline = tab.page.evaluate("JSON.parse(document.getElementById('shimcast-features').text)")
+        assert inline == server.get("/dashboard/features.json"), path
+        assert tab.page.evaluate("window.shimcastPages.features") == inline
 
 
 def test_fleet_page_loads_plotly_after_its_table(tab):

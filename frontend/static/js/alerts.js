@@ -1,14 +1,12 @@
 // Alert lists with acknowledge buttons, shared by the head and axis pages. The text is built
 // from the alert's rule and details, so it follows the viewer's language and unit.
-import { api, describeError, enc } from "./api.js";
+import { api, describeError, enc, shared } from "./api.js";
 import { angleUnit, fmtDate, fmtDateTime, fmtRelative, html, insertHtml, num, setHtml, setHtmlKeepingInput, severityChipHtml } from "./format.js";
 import { t } from "./i18n.js";
 import { ensureKey, notify } from "./shell.js";
 
 export async function loadAlerts({ serial, axis, limit = 20 }) {
-  const params = new URLSearchParams({ serial, limit: String(limit) });
-  if (axis) params.set("axis", axis);
-  return api(`/api/v1/alerts?${params}`);
+  return api(shared.alertsPath({ serial, axis, limit }));
 }
 
 /** Load and draw a page's alert list; ``query`` narrows it (serial, axis). */

@@ -52,8 +52,8 @@ export async function api(path, { method = "GET", body, signal } = {}) {
   if (body !== undefined) headers["Content-Type"] = "application/json";
   const early = method === "GET" && window.shimcastPrefetch ? window.shimcastPrefetch[path] : null;
   if (early) delete window.shimcastPrefetch[path];
-  const response = await (early ||
-    fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body), signal }));
+  const response = (early && (await early)) ||
+    (await fetch(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body), signal }));
   if (response.status === 204) return null;
   let payload = null;
   const text = await response.text();
@@ -76,6 +76,7 @@ export async function api(path, { method = "GET", body, signal } = {}) {
 // asked once so that absent endpoints never produce failed requests in the console.
 let featuresPromise = null;
 export function features() {
+  if (!featuresPromise && shared.features) featuresPromise = Promise.resolve(shared.features);
   if (!featuresPromise) {
     const early = window.shimcastPrefetch?.[shared.featuresPath];
     if (early) delete window.shimcastPrefetch[shared.featuresPath];

@@ -1,7 +1,7 @@
 // The latest readings of the axis page with their flags, and void / unvoid where the server has
 // it: a reading entered by mistake (a unit slip) stays stored and audited but leaves the estimate.
 import { api, describeError, enc } from "./api.js";
-import { U, base } from "./axis-page.js";
+import { U, base, reads } from "./axis-page.js";
 import { FUTURE_SLACK_MS } from "./axis-header.js";
 import { fmtDateTime, html, joinHtml, setHtml } from "./format.js";
 import { t } from "./i18n.js";
@@ -16,7 +16,7 @@ export function methodLabel(method) {
 /** The latest readings into ``state.readings`` (``state.readingsError`` when that failed). */
 export async function loadReadings(state) {
   try {
-    state.readings = (await api(`${base}/backlash?limit=${READINGS_SHOWN}`)).items;
+    state.readings = (await api(reads.readings)).items;
     state.readingsError = null;
   } catch (error) {
     state.readingsError = error;
@@ -52,8 +52,6 @@ export function renderReadings(state) {
     </tr>`)}</tbody></table></div>
     <p class="form-msg" id="readings-msg" role="status" aria-live="polite"></p>`);
 }
-
-const READINGS_SHOWN = 10;
 
 function readingFlagsHtml(m) {
   const flags = [];

@@ -1,7 +1,7 @@
 // Axis page: loads the page state (axis-page.js) and draws its panels from it — trend, friction,
 // shim card, positioning, header, latest readings, the adjustment and CSV upload forms, each a
 // module of its own (axis-*.js) — and the alerts and jobs lists (alerts.js, jobs.js).
-import { api, describeError, enc, features } from "./api.js";
+import { api, describeError, enc, features, shared } from "./api.js";
 import { refreshAlertList } from "./alerts.js";
 import { mountSilences, silenceMap } from "./silences.js";
 import { refreshSources } from "./sources.js";
@@ -46,11 +46,7 @@ async function refreshJobs() {
   if (!state.jobsAvailable) return;
   const body = document.getElementById("jobs");
   try {
-    const [page, done, cancelled] = await Promise.all([
-      loadJobs({ serial, axis: axisName, status: "open" }),
-      loadJobs({ serial, axis: axisName, status: "done", limit: "10" }),
-      loadJobs({ serial, axis: axisName, status: "cancelled", limit: "5" }),
-    ]);
+    const [page, done, cancelled] = await Promise.all(shared.axisJobQueries(serial, axisName).map(loadJobs));
     renderJobs(body, page.items, { unitFor: U, onChange: refreshAfterWrite, serial });
     // Finished jobs stay here as the axis's history, the latest first.
     const finished = [...done.items, ...cancelled.items]

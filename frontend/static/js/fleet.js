@@ -3,7 +3,7 @@
 import { api, describeError, features, shared } from "./api.js";
 import {
   DAY_MS, STATUSES, STATUS_COLOR, angleUnit, backlashHtml, chipHtml, dueHtml, esc,
-  fmtDate, fmtRelative, fmtShort, growthHtml, html, num, setHtml, staleChipHtml,
+  fmtDate, fmtRelative, fmtShort, growthHtml, html, insertHtml, num, setHtml, staleChipHtml,
 } from "./format.js";
 import { bindDownloads, csvHref, downloadsHtml } from "./exports.js";
 import { t } from "./i18n.js";
@@ -139,9 +139,23 @@ function headRows(head) {
   });
 }
 
-function renderTable() {
+const FIRST_SCREEN = 25; // heads (50 rows): more than a screen at 1366×900 and at 768×1024
+let drawn = 0; // the newest table drawn: rows held back for it are dropped once it is redrawn
+
+/** The table from ``state.heads``. With ``firstScreen``, only the first FIRST_SCREEN heads now
+ *  (laying out 400 rows is most of the time before the first paint), and a function that
+ *  appends the rest, called after that paint (a no-op when the table was redrawn meanwhile). */
+function renderTable({ firstScreen = false } = {}) {
+  const mine = ++drawn;
   const heads = state.heads;
-  setHtml(document.getElementById("fleet-body"), html`${heads.map(headRows)}`);
+  const shown = firstScreen ? heads.slice(0, FIRST_SCREEN) : heads;
+  const body = document.getElementById("fleet-body");
+  setHtml(body, html`${shown.map(headRows)}`);
+  const rest = () => {
+    if (mine === drawn && shown.length < heads.length) {
+      insertHtml(body, "beforeend", html`${heads.slice(shown.length).map(headRows)}`);
+    }
+  };
   const more = document.getElementById("more");
   more.classList.toggle("hidden", heads.length >= state.total);
   more.querySelector("span").textContent = t("fleet.showing", { shown: heads.length, n: state.total });
@@ -150,6 +164,7 @@ function renderTable() {
   document.getElementById("counts").textContent = t("fleet.counts", { shown: state.total, n });
   const u = angleUnit(1);
   for (const el of document.querySelectorAll(".unit-label")) el.textContent = `(${u.label.trim()})`;
+  return rest;
 }
 
 /** Heads per status over the fleet (the server's counts); a chip filters the table by it. */
@@ -364,7 +379,7 @@ async function main() {
   const first = fetchHeads(0, ROWS_STEP);
   const summary = loadSummary();
   const available = features();
-  const jobsPromise = available.then((f) => (f.jobs ? api("/api/v1/jobs?status=open&limit=1000") : null))
+  const jobsPromise = available.then((f) => (f.jobs ? api(shared.fleetJobsPath) : null))
     .catch(() => null);
   bindDownloads(document.getElementById("fleet-downloads"));
   document.title = `${t("fleet.title")} · Shimcast`;
@@ -384,7 +399,7 @@ async function main() {
   }
   renderSites();
   renderTotals();
-  renderTable();
+  const restOfTable = renderTable({ firstScreen: true });
   writeUrl();
   // The table and the status counts are the page's content: once they are painted (the frame
   // after this one), the page is usable (tableReady) and only then is plotly.js fetched and
@@ -394,7 +409,13 @@ async function main() {
   timeline.dataset.loading = t("fleet.chart.loading");
   await new Promise((painted) => requestAnimationFrame(() => setTimeout(painted, 0)));
   document.body.dataset.tableReadyMs = String(Math.round(performance.now()));
+  // The rest of the first page's rows, laid out while plotly.js is fetched; the table is
+  // complete from the frame after this one (tableCompleteMs, bench/dashboard.py).
+  restOfTable();
   document.body.dataset.tableReady = "1";
+  requestAnimationFrame(() => setTimeout(() => {
+    document.body.dataset.tableCompleteMs = String(Math.round(performance.now()));
+  }, 0));
   try {
     state.jobs = (await jobsPromise)?.items || [];
     await renderTimeline();

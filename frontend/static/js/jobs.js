@@ -1,6 +1,6 @@
 // Maintenance jobs on the head and axis pages: make one from an alert (one click), plan one,
 // list the open ones, reschedule, cancel, and complete one with the adjustment made.
-import { api, describeError, enc, features } from "./api.js";
+import { api, describeError, enc, features, shared } from "./api.js";
 import { angleUnit, fmtDate, fmtMm, html, insertHtml, setHtml, setHtmlKeepingInput } from "./format.js";
 import { t } from "./i18n.js";
 import { ensureKey, notify } from "./shell.js";
@@ -14,8 +14,7 @@ export async function jobsAvailable() {
 }
 
 export async function loadJobs(query) {
-  const params = new URLSearchParams({ limit: "100", ...query });
-  return api(`/api/v1/jobs?${params}`);
+  return api(shared.jobsPath(query));
 }
 
 /** The date a job made from an alert is planned for: the axis's P50 if still ahead, else tomorrow. */

@@ -1,6 +1,6 @@
 // The axis page's machine-connection panel: the sources that feed this axis (MTConnect agents,
 // OPC UA servers), their state and counters, and the gaps they could not deliver.
-import { api, describeError, enc } from "./api.js";
+import { api, describeError, shared } from "./api.js";
 import { fmtDateTime, html, setHtml } from "./format.js";
 import { t } from "./i18n.js";
 
@@ -37,7 +37,7 @@ export function sourceHtml(source, gaps, { head = "", actions = "" } = {}) {
 export async function refreshSources(section, serial, axis) {
   const body = section.querySelector(".sources-body");
   try {
-    const page = await api(`/api/v1/sources?serial=${enc(serial)}`);
+    const page = await api(shared.sourcesPath(serial));
     const mine = page.items.filter((source) => source.axes && source.axes[axis]);
     if (!mine.length) return;
     const gaps = await Promise.all(

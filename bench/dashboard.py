@@ -57,11 +57,12 @@ TARGET_BYTES = 1_500_000
 """Bytes over the wire per cold page load (issue 24)."""
 
 
-def _ready_times(page, url: str) -> tuple[float, float, int]:
-    """(table ready, ready, bytes) in ms since navigation start: the fleet page's ``tableReadyMs``
-    (its table and status counts painted, before plotly.js is loaded for the chart) and
-    ``readyMs`` (everything drawn, the chart too); a page without a table flag gives its ready
-    time twice."""
+def _ready_times(page, url: str) -> tuple[float, float, int, float]:
+    """(table ready, ready, bytes, table complete) in ms since navigation start: the fleet
+    page's ``tableReadyMs`` (its table's first screen — 25 heads — and the status counts
+    painted, before plotly.js is loaded for the chart), ``readyMs`` (everything drawn, the chart
+    too) and ``tableCompleteMs`` (the first page's 200 heads painted); a page without a table
+    flag gives its ready time for the table."""
     errors: list[str] = []
     page.on("console", lambda m: m.type == "error" and errors.append(m.text))
     page.on("pageerror", lambda e: errors.append(str(e)))
@@ -71,7 +72,10 @@ def _ready_times(page, url: str) -> tuple[float, float, int]:
         raise RuntimeError(f"console errors on {url}: {errors}")
     ready_ms = float(page.evaluate("document.body.dataset.readyMs"))
     table_ms = page.evaluate("document.body.dataset.tableReadyMs")
-    return (float(table_ms) if table_ms else ready_ms), ready_ms, _transferred_bytes(page)
+    complete_ms = page.evaluate("document.body.dataset.tableCompleteMs")
+    table = float(table_ms) if table_ms else ready_ms
+    # A page that draws its table at once (an older tree's) has it complete when it is ready.
+    return table, ready_ms, _transferred_bytes(page), float(complete_ms) if complete_ms else table
 
 
 def _transferred_bytes(page) -> int:
@@ -111,12 +115,14 @@ def time_page(playwright, browser, url: str, runs: int, viewport=(1366, 900)) ->
             page.close()
         context.close()
     return {
-        "cold": [ready for _, ready, _ in cold[1:]],
-        "warm": [ready for _, ready, _ in warm[2:]],
-        "cold_table": [table for table, _, _ in cold[1:]],
-        "warm_table": [table for table, _, _ in warm[2:]],
-        "cold_bytes": [size for _, _, size in cold[1:]],
-        "warm_bytes": [size for _, _, size in warm[2:]],
+        "cold": [m[1] for m in cold[1:]],
+        "warm": [m[1] for m in warm[2:]],
+        "cold_table": [m[0] for m in cold[1:]],
+        "warm_table": [m[0] for m in warm[2:]],
+        "cold_tablecomplete": [m[3] for m in cold[1:]],
+        "warm_tablecomplete": [m[3] for m in warm[2:]],
+        "cold_bytes": [m[2] for m in cold[1:]],
+        "warm_bytes": [m[2] for m in warm[2:]],
     }
 
 
@@ -160,7 +166,7 @@ def compare_frontends(
     with ExitStack() as stack:
         env = baseline_env(baseline, tree)
         urls = serve_frontends(stack, database_url, {"baseline": env, "this": None})
-        times: dict[str, list[tuple[float, float, int]]] = {"baseline": [], "this": []}
+        times: dict[str, list[tuple[float, float, int, float]]] = {"baseline": [], "this": []}
         for i in range(runs + 1):
             for name in ("baseline", "this") if i % 2 == 0 else ("this", "baseline"):
                 context = browser.new_context(viewport={"width": 1366, "height": 900})
@@ -169,15 +175,19 @@ def compare_frontends(
                 if i:  # the first round warms both servers up
                     times[name].append(measured)
     med = {
-        name: [statistics.median(m[k] for m in values) for k in range(3)]
+        name: [statistics.median(m[k] for m in values) for k in range(4)]
         for name, values in times.items()
     }
-    (b_table, b_ready, b_bytes), (t_table, t_ready, t_bytes) = med["baseline"], med["this"]
+    (b_table, b_ready, b_bytes, b_full), (t_table, t_ready, t_bytes, t_full) = (
+        med["baseline"],
+        med["this"],
+    )
     return (
         f"{path}: medians of {runs} alternated cold loads — ready: this {t_ready:.0f} ms, "
         f"baseline {b_ready:.0f} ms (ratio {t_ready / b_ready:.2f}); table ready: this "
-        f"{t_table:.0f} ms, baseline {b_table:.0f} ms; bytes: this {t_bytes / 1e6:.2f} MB, "
-        f"baseline {b_bytes / 1e6:.2f} MB"
+        f"{t_table:.0f} ms, baseline {b_table:.0f} ms (ratio {t_table / b_table:.2f}); table "
+        f"complete: this {t_full:.0f} ms, baseline {b_full:.0f} ms; bytes: this "
+        f"{t_bytes / 1e6:.2f} MB, baseline {b_bytes / 1e6:.2f} MB"
     )
 
 
@@ -196,6 +206,12 @@ def summary(name: str, timings: dict[str, list[float]]) -> str:
             continue
         if flag and times == timings[cache]:
             continue  # no table flag on this page: its ready time twice
+        if flag == "tablecomplete":
+            lines.append(
+                f"{name} ({cache} cache, table complete: the first 200 heads painted): median "
+                f"{statistics.median(times):.0f} ms, min {min(times):.0f}, max {max(times):.0f}"
+            )
+            continue
         label = f"{cache} cache, {'table ready' if flag else 'ready (all drawn)'}"
         target = TARGET_MS[name][key]
         verdict = "meets" if statistics.median(times) < target else "MISSES"

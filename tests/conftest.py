@@ -11,10 +11,13 @@ SQLite template and PostgreSQL scratch databases. PostgreSQL comes from ``TEST_D
 import contextlib
 import os
 import shutil
+import ssl
 import uuid
 from collections.abc import Iterator
 
 import factories
+import httpx
+import httpx._transports.default
 import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import create_engine, text
@@ -25,7 +28,6 @@ from shimcast.auth.service import create_key
 from shimcast.config import Settings
 from shimcast.main import create_app
 from shimcast.migrate import upgrade
-from shimcast.models import metadata
 
 POSTGRES_URL = os.environ.get("TEST_DATABASE_URL")
 REQUIRE_POSTGRES = os.environ.get("SHIMCAST_REQUIRE_POSTGRES") == "1"
@@ -59,6 +61,29 @@ def cheap_password_hashes() -> Iterator[None]:
         yield
 
 
+@pytest.fixture(scope="session", autouse=True)
+def one_default_tls_context() -> Iterator[None]:
+    """httpx's default TLS context (certifi's CA bundle, verified) made once per test process
+    and shared: loading the bundle costs about 20 ms of CPU, and every app makes four at its
+    start (the webhook and the source clients of ``shimcast.netguard``, each a transport's and
+    its own pool's), about 0.1 s of every test that starts an app. The suite's receivers are
+    plain HTTP, so no test hands the context a certificate; other arguments are passed on."""
+    make = httpx.create_ssl_context
+    made: dict[bool, ssl.SSLContext] = {}
+
+    def create_ssl_context(verify=True, cert=None, trust_env=True) -> ssl.SSLContext:
+        if verify is not True or cert is not None:
+            return make(verify=verify, cert=cert, trust_env=trust_env)
+        if trust_env not in made:
+            made[trust_env] = make(verify=True, cert=None, trust_env=trust_env)
+        return made[trust_env]
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(httpx, "create_ssl_context", create_ssl_context)
+        patch.setattr(httpx._transports.default, "create_ssl_context", create_ssl_context)
+        yield
+
+
 @pytest.fixture(scope="session")
 def sqlite_template(tmp_path_factory) -> str:
     path = tmp_path_factory.mktemp("db") / "template.db"
@@ -80,6 +105,7 @@ def _scratch_postgres(prefix: str) -> Iterator[str]:
     try:
         with admin.connect() as connection:
             connection.execute(text(f'CREATE DATABASE "{name}"'))
+            factories.unsynchronised(connection, name)
     except Exception as error:  # the server is down or refuses us
         if REQUIRE_POSTGRES:
             pytest.fail(f"PostgreSQL at {server.render_as_string(hide_password=True)}: {error}")
@@ -108,14 +134,6 @@ def own_postgres_database() -> Iterator[str]:
         yield url
 
 
-def _truncate_postgres(url: str) -> None:
-    engine = create_engine(url)
-    names = ", ".join(f'"{t.name}"' for t in metadata.sorted_tables)
-    with engine.begin() as connection:
-        connection.execute(text(f"TRUNCATE {names} RESTART IDENTITY CASCADE"))
-    engine.dispose()
-
-
 @pytest.fixture(params=["sqlite", "postgresql"])
 def db_url(request, tmp_path, sqlite_template) -> str:
     """A migrated, empty database; the test runs once per backend."""
@@ -124,7 +142,7 @@ def db_url(request, tmp_path, sqlite_template) -> str:
         shutil.copyfile(sqlite_template, path)
         return f"sqlite:///{path}"
     url = request.getfixturevalue("postgres_database")
-    _truncate_postgres(url)
+    factories.empty_postgres(url)
     return url
 
 

@@ -17,6 +17,7 @@ from datetime import UTC, datetime, timedelta
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import Session
+from sqlalchemy.pool import NullPool
 
 from shimcast import pipeline
 from shimcast.auth import users
@@ -26,6 +27,7 @@ from shimcast.fleet.schemas import DriveIn, HeadCreate
 from shimcast.fleet.service import get_axis
 from shimcast.fleet.views import head_view
 from shimcast.measurements.schemas import AdjustmentIn, BacklashIn
+from shimcast.models import metadata
 
 LASER = "laser_interferometer"
 
@@ -143,8 +145,38 @@ def copy_of(template_url: str, directory) -> Iterator[str]:
     try:
         with admin.connect() as connection:
             connection.execute(text(f'CREATE DATABASE "{name}" TEMPLATE "{url.database}"'))
+            unsynchronised(connection, name)
         yield url.set(database=name).render_as_string(hide_password=False)
     finally:
         with admin.connect() as connection:
             connection.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
         admin.dispose()
+
+
+def unsynchronised(admin, name: str) -> None:
+    """Commits on the scratch database ``name`` answer before their WAL reaches the disk
+    (``synchronous_commit = off`` for every later connection to it): a test database need not
+    outlive a crash of the server, and a commit then costs about 1 ms instead of one fsync
+    (3–8 ms here, more on a loaded machine). What a commit makes visible, and when, is the same;
+    only durability is given up."""
+    admin.execute(text(f'ALTER DATABASE "{name}" SET synchronous_commit = off'))
+
+
+def empty_postgres(url: str) -> None:
+    """Every table of the PostgreSQL database ``url`` emptied and its id sequences restarted at
+    1, as ``TRUNCATE … RESTART IDENTITY CASCADE`` does, but with ``DELETE``: a truncate gives
+    every table a new file (about 0.2–0.7 s for the 27 tables, whatever they hold), deleting
+    the few rows a test wrote takes milliseconds. Children first, so no foreign key objects;
+    ``current_samples``' partitions are emptied through it."""
+    engine = create_engine(url, poolclass=NullPool)
+    with engine.begin() as connection:
+        for table in reversed(metadata.sorted_tables):
+            connection.execute(table.delete())
+        connection.execute(
+            text(
+                "SELECT setval(c.oid, 1, false) FROM pg_class c"
+                " JOIN pg_namespace n ON n.oid = c.relnamespace"
+                " WHERE c.relkind = 'S' AND n.nspname = current_schema()"
+            )
+        )
+    engine.dispose()

@@ -25,8 +25,20 @@ APP_BASE = "http://testserver"
 require_provider()
 
 
+@pytest.fixture(scope="module")
+def idp(tmp_path_factory):
+    """One provider for the module (a Node process and a 2048-bit key cost about a second a
+    test): the tests only sign in through it, each with a cookie jar of its own, so none sees
+    another's session; the rotation test restarts a provider of its own (``own_idp``)."""
+    provider = RunningProvider(tmp_path_factory.mktemp("idp"), APP_BASE)
+    provider.start(private_key("first"))
+    yield provider
+    provider.stop()
+
+
 @pytest.fixture
-def idp(tmp_path):
+def own_idp(tmp_path):
+    """A provider for one test that changes it (restarts it with other keys)."""
     provider = RunningProvider(tmp_path, APP_BASE)
     provider.start(private_key("first"))
     yield provider
@@ -180,12 +192,14 @@ def test_id_tokens_that_must_be_refused(sso_app, idp):
             pytest.fail(f"{what}: accepted")
 
 
-def test_a_rotated_signing_key_is_fetched_again(sso_app, idp):
-    _signed_in_token(sso_app)  # the app now keeps the first key set
-    idp.restart(private_key("second"))
-    with TestClient(sso_app, base_url=APP_BASE) as client:
+def test_a_rotated_signing_key_is_fetched_again(db_url, own_idp):
+    app = create_app(sso_settings(db_url, own_idp))
+    _signed_in_token(app)  # the app now keeps the first key set
+    own_idp.restart(private_key("second"))
+    with TestClient(app, base_url=APP_BASE) as client:
         assert through_provider(client, "erika").status_code == 302
         assert client.get("/auth/me").json()["role"] == "engineer"
+    app.state.engine.dispose()
 
 
 SITE_MAP = {"site-turin": "Turin", "site-augsburg": "Augsburg", "shimcast-engineers": "*"}

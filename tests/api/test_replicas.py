@@ -11,15 +11,14 @@ import threading
 import time
 from pathlib import Path
 
+import factories
 import httpx
 import pytest
 from alerts_helpers import LIMIT_DEG, Receiver, free_port, readings, wait_until
 from prometheus_client.parser import text_string_to_metric_families
-from sqlalchemy import create_engine, text
 
 from shimcast.auth.service import create_key
 from shimcast.database import make_engine, make_sessionmaker
-from shimcast.models import metadata
 
 SHIMCAST = str(Path(sys.executable).parent / "shimcast")
 REFRESH_S = 0.5
@@ -93,11 +92,7 @@ class Replica:
 
 @pytest.fixture(scope="module")
 def cluster(postgres_database, tmp_path_factory):
-    engine = create_engine(postgres_database)
-    names = ", ".join(f'"{t.name}"' for t in metadata.sorted_tables)
-    with engine.begin() as connection:
-        connection.execute(text(f"TRUNCATE {names} RESTART IDENTITY CASCADE"))
-    engine.dispose()
+    factories.empty_postgres(postgres_database)
     app_engine = make_engine(postgres_database)
     with make_sessionmaker(app_engine)() as session:
         keys = {s: create_key(session, s, f"replicas-{s}")[1] for s in ("read", "ingest", "admin")}

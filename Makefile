@@ -5,8 +5,10 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 HOST ?= 127.0.0.1
 PORT ?= 8000
-# pytest-xdist workers of `make test` (tests/conftest.py groups a file's tests on one worker).
-TEST_WORKERS ?= auto
+# pytest-xdist workers of `make test` (tests/conftest.py groups a file's tests on one worker):
+# two a core, as many tests wait (on a subprocess, a socket, a timer, the database) rather than
+# compute, and a second worker a core computes meanwhile.
+TEST_WORKERS ?= $(shell echo $$(( 2 * $$(nproc 2>/dev/null || echo 1) )))
 
 .PHONY: run test lint lint-js bench clean
 
@@ -34,7 +36,7 @@ test: $(STAMP) lint-js
 	$(BIN)/lint-imports
 	if [ -f ../shared/tools/layering.py ]; then $(BIN)/python ../shared/tools/layering.py; fi
 	$(BIN)/python tools/typecheck.py
-	$(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup
+	$(BIN)/pytest -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 
 lint: $(STAMP) lint-js
 	$(BIN)/ruff check .

@@ -13,6 +13,7 @@ import os
 import shutil
 import ssl
 import uuid
+from collections import Counter
 from collections.abc import Iterator
 
 import factories
@@ -22,7 +23,7 @@ import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
-from xdist_groups import xdist_group_of
+from xdist_groups import group_rank, xdist_group_of
 
 from shimcast.auth.service import create_key
 from shimcast.config import Settings
@@ -38,8 +39,15 @@ def pytest_collection_modifyitems(items) -> None:
     one worker, so its module fixtures (a seeded fleet, a replica pair) are built once, and the
     browser tests in two groups of about equal time, so each of two workers starts one server and
     one Chromium (session fixtures) for its group and neither waits idle on the other's."""
+    counts: Counter[str] = Counter()
     for item in items:
-        item.add_marker(pytest.mark.xdist_group(xdist_group_of(item.path)))
+        group = xdist_group_of(item.path)
+        item.add_marker(pytest.mark.xdist_group(group))
+        counts[group] += 1
+    # The longest groups first (tests/xdist_groups.py); a stable sort keeps a file's order.
+    items.sort(
+        key=lambda item: group_rank(xdist_group_of(item.path), counts[xdist_group_of(item.path)])
+    )
 
 
 SUITE_PASSWORD_HASH = {

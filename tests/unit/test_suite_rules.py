@@ -9,7 +9,7 @@ that what it walks is not empty). A loop over a non-empty literal (``for x in (1
 import ast
 from pathlib import Path
 
-from xdist_groups import BROWSER_GROUP_B, xdist_group_of
+from xdist_groups import BROWSER_GROUP_B, LONGEST_FIRST, group_rank, xdist_group_of
 
 TESTS = Path(__file__).resolve().parents[1]
 LOOPS = (ast.For, ast.AsyncFor, ast.While)
@@ -90,3 +90,13 @@ def test_the_browser_groups_name_files_that_exist_and_split_them_in_two():
     groups = {xdist_group_of(f) for f in files}
     assert groups == {"browser-a", "browser-b"}
     assert xdist_group_of(TESTS / "api" / "test_sites.py") == str(TESTS / "api" / "test_sites.py")
+
+
+def test_the_longest_groups_name_groups_that_exist():
+    """Every group ``LONGEST_FIRST`` names is a browser group or a test file (a renamed file
+    would silently lose its early start), and none twice."""
+    assert len(set(LONGEST_FIRST)) == len(LONGEST_FIRST)
+    for name in LONGEST_FIRST:
+        assert name in {"browser-a", "browser-b"} or (TESTS / name).is_file(), name
+    slow = group_rank(str(TESTS / "api" / "test_cli.py"), 1)
+    assert slow < group_rank(str(TESTS / "api" / "test_times.py"), 1000)

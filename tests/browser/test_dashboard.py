@@ -646,10 +646,12 @@ def test_axis_page_second_reads_do_not_wait_for_the_history(tab):
 
 def test_pages_carry_the_features_answer(tab, server):
     # The JSON block the server writes into every page is GET /dashboard/features.json's answer.
+    answer = server.get("/dashboard/features.json")
+    assert answer
     for path in PAGES.values():
         tab.open(path)
         inline = tab.page.evaluate("JSON.parse(document.getElementById('shimcast-features').text)")
-        assert inline == server.get("/dashboard/features.json"), path
+        assert inline == answer, path
         assert tab.page.evaluate("window.shimcastPages.features") == inline
 
 

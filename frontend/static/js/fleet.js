@@ -409,8 +409,10 @@ async function main() {
   timeline.dataset.loading = t("fleet.chart.loading");
   await new Promise((painted) => requestAnimationFrame(() => setTimeout(painted, 0)));
   document.body.dataset.tableReadyMs = String(Math.round(performance.now()));
-  // The rest of the first page's rows, laid out while plotly.js is fetched; the table is
-  // complete from the frame after this one (tableCompleteMs, bench/dashboard.py).
+  // plotly.js is asked for now, so that it arrives while the rest of the first page's rows are
+  // laid out; the table is complete from the frame after this one (tableCompleteMs,
+  // bench/dashboard.py). A failed load is reported where the chart awaits it.
+  plotlyReady().catch(() => {});
   restOfTable();
   document.body.dataset.tableReady = "1";
   requestAnimationFrame(() => setTimeout(() => {

@@ -198,9 +198,12 @@ def test_void_and_unvoid_a_reading_from_the_axis_page(tab, server):
     page.wait_for_selector(f"{row}.void")
     stored = server.get(f"/api/v1/heads/{serial}/axes/A/backlash?limit=10")["items"]
     assert next(m for m in stored if m["id"] == target["id"])["void"] is True
-    # Struck out on the chart, not among the method markers.
-    names = page.evaluate("document.getElementById('trend').data.map(t => t.meta)")
-    assert "void" in names
+    # Struck out on the chart, not among the method markers (the chart is redrawn after the
+    # table: wait for it rather than read it at once).
+    page.wait_for_function(
+        "(document.getElementById('trend').data || []).some(t => t.meta === 'void')",
+        timeout=20_000,
+    )
     page.click(f'{row} button[data-unvoid="{target["id"]}"]')
     assert toast(page, "Reading restored")
     page.wait_for_selector(f"{row}:not(.void)")

@@ -76,5 +76,9 @@ def test_the_users_page_in_german(tab, server):
     tab.page.click("#key-form button[type=submit]")
     tab.page.wait_for_selector("#new-key:not([hidden])")
     assert "sck_" in tab.page.inner_text("#new-key")
-    assert "gateway-turin" in tab.page.inner_text("#key-list")
+    # The list is read again after the key is shown: wait for it rather than read it at once.
+    tab.page.wait_for_function(
+        "document.getElementById('key-list').innerText.includes('gateway-turin')",
+        timeout=20_000,
+    )
     assert tab.errors == []

@@ -2,6 +2,7 @@
 estimates and alerts, are ``fleet/views.py``, above those domains)."""
 
 from collections.abc import Sequence
+from typing import Protocol
 
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
@@ -119,6 +120,36 @@ def axes_by_serial(
     )
     rows = session.scalars(within_sites(query, Head.site, sites))
     return {(axis.head.serial, axis.name): axis for axis in rows}
+
+
+class NamesAnAxis(Protocol):
+    """A row of a fleet batch: it names its axis by the head's serial and the axis name."""
+
+    @property
+    def serial(self) -> str: ...
+
+    @property
+    def axis(self) -> str: ...
+
+
+def named_axes(
+    session: Session, rows: Sequence[NamesAnAxis], field: str, sites: frozenset[str]
+) -> dict[tuple[str, str], Axis]:
+    """The axes a fleet batch's ``rows`` name (``axes_by_serial``); a 422 naming
+    ``["body", field, i, "serial" | "axis"]`` for every row whose head or axis does not exist
+    (or is not at ``sites``), so that nothing of the batch is stored."""
+    axes = axes_by_serial(session, [row.serial for row in rows], sites)
+    known_heads = {serial for serial, _ in axes}
+    problems = [
+        problem(["body", field, i, "axis"], f"head {row.serial!r} has no axis {row.axis!r}")
+        if row.serial in known_heads
+        else problem(["body", field, i, "serial"], f"no head with serial {row.serial!r}")
+        for i, row in enumerate(rows)
+        if (row.serial, row.axis) not in axes
+    ]
+    if problems:
+        raise Unprocessable(problems)
+    return axes
 
 
 def patch_head(session: Session, serial: str, body: HeadPatch) -> Head:

@@ -17,7 +17,7 @@ from shimcast.core.iso230 import PositioningInputError, parse_positioning_csv
 from shimcast.database import SessionDep
 from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.dependencies import AxisDep
-from shimcast.fleet.service import axes_by_serial
+from shimcast.fleet.service import named_axes
 from shimcast.guard import body_limit
 from shimcast.measurements import service
 from shimcast.measurements.bulk import (
@@ -101,19 +101,7 @@ def post_fleet_backlash(
     estimated and judged in one transaction, as ``POST …/axes/{axis}/backlash`` does for one
     axis. A row naming a head or axis that does not exist is a 422 and nothing is stored."""
     rows = body.measurements
-    axes = axes_by_serial(session, [row.serial for row in rows], key.sites)
-    known_heads = {serial for serial, _ in axes}
-    problems = [
-        problem(
-            ["body", "measurements", i, "axis"], f"head {row.serial!r} has no axis {row.axis!r}"
-        )
-        if row.serial in known_heads
-        else problem(["body", "measurements", i, "serial"], f"no head with serial {row.serial!r}")
-        for i, row in enumerate(rows)
-        if (row.serial, row.axis) not in axes
-    ]
-    if problems:
-        raise Unprocessable(problems)
+    axes = named_axes(session, rows, "measurements", key.sites)
     # Per axis: its rows, their spreads (none: single readings) and positions in the batch.
     parts: dict[tuple[str, str], tuple[list[BacklashIn], list[float | None], list[int]]] = {}
     for i, row in enumerate(rows):

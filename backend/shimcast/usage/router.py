@@ -11,7 +11,7 @@ from shimcast.auth.principal import Principal
 from shimcast.database import SessionDep
 from shimcast.errors import Unprocessable, problem
 from shimcast.fleet.dependencies import AxisDep, SerialPath
-from shimcast.fleet.service import axes_by_serial, get_head
+from shimcast.fleet.service import get_head, named_axes
 from shimcast.guard import body_limit
 from shimcast.schemas import Offset, Page, text_problem
 from shimcast.usage import service
@@ -64,17 +64,7 @@ def post_fleet_usage(
     does for one axis. A day naming a head or axis that does not exist is a 422 and nothing
     is stored."""
     days = body.days
-    axes = axes_by_serial(session, [day.serial for day in days], key.sites)
-    known_heads = {serial for serial, _ in axes}
-    problems = [
-        problem(["body", "days", i, "axis"], f"head {day.serial!r} has no axis {day.axis!r}")
-        if day.serial in known_heads
-        else problem(["body", "days", i, "serial"], f"no head with serial {day.serial!r}")
-        for i, day in enumerate(days)
-        if (day.serial, day.axis) not in axes
-    ]
-    if problems:
-        raise Unprocessable(problems)
+    axes = named_axes(session, days, "days", key.sites)
     parts: dict[tuple[str, str], tuple[list[UsageDayIn], list[int]]] = {}
     for i, day in enumerate(days):
         axis_days, batch_index = parts.setdefault((day.serial, day.axis), ([], []))

@@ -3,6 +3,7 @@
 from functools import lru_cache
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
+from argon2.profiles import RFC_9106_LOW_MEMORY
 from fastapi import Depends, Request
 from pydantic import Field, IPvAnyNetwork, SecretStr, ValidationInfo, field_validator
 from pydantic_settings import BaseSettings, NoDecode, SettingsConfigDict
@@ -70,16 +71,19 @@ class Settings(BaseSettings):
         "count towards auth_failure_limit too).",
     )
     password_hash_time_cost: int = Field(
-        default=3,
+        default=RFC_9106_LOW_MEMORY.time_cost,
         ge=1,
         description="argon2id passes over the memory per password hash (argon2-cffi's default, "
         "RFC 9106's low-memory profile); more is slower for a guesser and for every sign-in.",
     )
     password_hash_parallelism: int = Field(
-        default=4, ge=1, le=255, description="argon2id lanes per password hash (the default 4)."
+        default=RFC_9106_LOW_MEMORY.parallelism,
+        ge=1,
+        le=255,
+        description="argon2id lanes per password hash (the default 4).",
     )
     password_hash_memory_kib: int = Field(
-        default=65536,
+        default=RFC_9106_LOW_MEMORY.memory_cost,
         ge=8,
         description="argon2id memory per password hash in KiB (the default 64 MiB); at least "
         "8 per lane. A stored hash made with other parameters is made anew at its next sign-in.",
